@@ -7,8 +7,12 @@ stamp; for the other inputs it uses the latest value. In real time the required 
 the trigger (the plant's state), so the same code serves both modes.
 
 An input that does not come within the timeout is not waited for forever: the step completes
-with the latest value of the missing input, and the miss is counted. An input stamped older
-than the last completed step is late; it is dropped and counted.
+with the latest value of the missing input, and the miss is counted. An input missing from
+``lost_after`` timed-out steps in a row is *lost* (its publisher died, most likely): later
+steps no longer wait for it, so the rest of the graph runs on at full speed and each stage's
+own watchdog sees the stale value and reacts (the drive stops sway-free). The input is
+required again as soon as a message for a new step arrives. An input stamped older than the
+last completed step is late; it is dropped and counted.
 
 Plain Python, no rclpy: the nodes feed it messages and wall-clock times.
 """
@@ -27,6 +31,7 @@ class BarrierCounters:
     late: int = 0  # inputs that arrived for a step already answered (dropped)
     skipped: int = 0  # steps overtaken by a newer complete step before completing
     missing: dict[str, int] = field(default_factory=dict)  # per input, steps it was missing
+    lost: dict[str, int] = field(default_factory=dict)  # per input, times it was declared lost
 
 
 @dataclass(frozen=True)
@@ -47,20 +52,45 @@ class StepBarrier:
         Input names that must carry the step's stamp before the step is answered.
     timeout_s:
         Wall-clock seconds a started step waits for its missing inputs.
+    lost_after:
+        Timed-out steps in a row, each missing the same input, after which that input is lost
+        and no longer waited for.
     """
 
-    def __init__(self, required: Iterable[str], timeout_s: float) -> None:
+    def __init__(self, required: Iterable[str], timeout_s: float, lost_after: int = 3) -> None:
         self.required = frozenset(required)
         if not self.required:
             raise ValueError("a step barrier needs at least one required input")
         if not timeout_s > 0.0:
             raise ValueError(f"timeout_s must be > 0, got {timeout_s}")
+        if lost_after < 1:
+            raise ValueError(f"lost_after must be >= 1, got {lost_after}")
         self.timeout_s = timeout_s
+        self.lost_after = lost_after
         self.latest: dict[str, Any] = {}
+        self.lost: set[str] = set()  # required inputs currently not waited for
         self.counters = BarrierCounters()
         self._pending: dict[int, dict[str, Any]] = {}
         self._started: dict[int, float] = {}
         self._last_done: int | None = None
+        self._miss_run: dict[str, int] = {}  # timed-out steps in a row missing each input
+
+    @property
+    def waited_for(self) -> frozenset[str]:
+        """The required inputs a step waits for now (the required ones not lost)."""
+        return self.required - self.lost
+
+    def open(self, stamp_ns: int, now_s: float) -> None:
+        """Start waiting for step ``stamp_ns`` before any of its inputs has come.
+
+        A stage's step starts with its first input; the plant's step starts when the plant
+        publishes it, and without this a drive that never answers would never time out.
+        """
+        if not self.waited_for:
+            return  # everything required is lost: there is nothing to wait for
+        if self._last_done is None or stamp_ns > self._last_done:
+            self._pending.setdefault(stamp_ns, {})
+            self._started.setdefault(stamp_ns, now_s)
 
     def offer(self, name: str, stamp_ns: int, msg: Any, now_s: float) -> list[Step]:
         """Take one input; return the steps (oldest first) that this input completes."""
@@ -70,10 +100,21 @@ class StepBarrier:
         if self._last_done is not None and stamp_ns <= self._last_done:
             self.counters.late += 1
             return []
-        self._pending.setdefault(stamp_ns, {})[name] = msg
+        self.lost.discard(name)  # a new step's input: its publisher is back
+        self._miss_run[name] = 0
+        got = self._pending.setdefault(stamp_ns, {})
+        got[name] = msg
         self._started.setdefault(stamp_ns, now_s)
-        if self.required <= self._pending[stamp_ns].keys():
+        if self.waited_for <= got.keys():
             return [self._complete(stamp_ns)]
+        return []
+
+    def _complete_ready(self) -> list[Step]:
+        # The newest step that has everything waited for completes (older ones are skipped).
+        wanted = self.waited_for
+        for stamp in sorted(self._pending, reverse=True):
+            if wanted and wanted <= self._pending[stamp].keys():
+                return [self._complete(stamp)]
         return []
 
     def expire(self, now_s: float) -> list[Step]:
@@ -91,7 +132,15 @@ class StepBarrier:
                 del self._pending[stamp], self._started[stamp]
                 continue
             self.counters.timed_out += 1
-            steps.append(self._complete(stamp))
+            step = self._complete(stamp)
+            steps.append(step)
+            for name in step.missing:
+                self._miss_run[name] = self._miss_run.get(name, 0) + 1
+                if self._miss_run[name] >= self.lost_after and name not in self.lost:
+                    self.lost.add(name)
+                    self.counters.lost[name] = self.counters.lost.get(name, 0) + 1
+        if self.lost:
+            steps += self._complete_ready()  # steps that waited only for what is now lost
         return steps
 
     @property
@@ -105,7 +154,7 @@ class StepBarrier:
             del self._pending[older], self._started[older]
         got = self._pending.pop(stamp_ns)
         del self._started[stamp_ns]
-        missing = tuple(sorted(self.required - got.keys()))
+        missing = tuple(sorted(self.waited_for - got.keys()))
         for name in missing:
             self.counters.missing[name] = self.counters.missing.get(name, 0) + 1
         inputs = dict(self.latest)

@@ -154,6 +154,21 @@ class Diagnostics:
         self._pub.publish(array)
 
 
+def barrier_report(barrier: Any) -> tuple[dict[str, Any], str]:
+    """A lockstep barrier's counters for /diagnostics, and a warning while an input is lost."""
+    c = barrier.counters
+    values = {
+        "steps": c.completed,
+        "lockstep_timeouts": c.timed_out,
+        "lost_inputs": ",".join(sorted(barrier.lost)),
+        **{f"lost_{name}": n for name, n in sorted(c.lost.items())},
+    }
+    warning = (
+        f"lockstep input lost, not waited for: {values['lost_inputs']}" if barrier.lost else ""
+    )
+    return values, warning
+
+
 def wall_timer(node: Node, period_s: float, callback: Callable[[], None]):
     """A timer on the steady clock, independent of use_sim_time."""
     return node.create_timer(period_s, callback, clock=Clock(clock_type=ClockType.STEADY_TIME))

@@ -52,3 +52,74 @@ def test_a_step_missing_an_input_never_seen_is_dropped_not_answered():
     barrier.offer("joystick", 1, "j1", now_s=0.0)  # no state has ever arrived
     assert barrier.expire(now_s=1.0) == []
     assert barrier.counters.skipped == 1 and not barrier.waiting
+
+
+def test_input_missing_from_lost_after_timeouts_in_a_row_is_no_longer_waited_for():
+    barrier = StepBarrier({"state", "trajectory"}, timeout_s=0.5, lost_after=3)
+    barrier.offer("trajectory", 0, "t0", now_s=0.0)
+    barrier.offer("state", 0, "s0", now_s=0.0)
+    now = 0.0
+    for k in range(1, 4):  # the trajectory stage died after step 0
+        now += 1.0
+        assert barrier.offer("state", k, f"s{k}", now_s=now) == []
+        [step] = barrier.expire(now_s=now + 0.6)
+        assert step.missing == ("trajectory",)
+    assert barrier.lost == {"trajectory"} and barrier.counters.lost == {"trajectory": 1}
+    # From now on a step completes on the state alone, at once, with the stale reference.
+    [step] = barrier.offer("state", 4, "s4", now_s=now + 1.0)
+    assert step.inputs["trajectory"] == "t0" and step.missing == ()
+    assert barrier.counters.timed_out == 3 and barrier.counters.missing == {"trajectory": 3}
+    # The stage comes back: its input is waited for again.
+    assert barrier.offer("trajectory", 5, "t5", now_s=now + 2.0) == []
+    assert barrier.lost == set()
+    [step] = barrier.offer("state", 5, "s5", now_s=now + 2.0)
+    assert step.inputs["trajectory"] == "t5"
+
+
+def test_a_miss_between_good_steps_does_not_count_towards_lost():
+    barrier = StepBarrier({"state", "joystick"}, timeout_s=0.5, lost_after=2)
+    for k in range(6):
+        barrier.offer("state", k, "s", now_s=float(k))
+        if k % 2 == 0:
+            barrier.offer("joystick", k, "j", now_s=float(k))
+        else:
+            assert len(barrier.expire(now_s=k + 0.6)) == 1
+    assert barrier.lost == set() and barrier.counters.timed_out == 3
+
+
+def test_a_newer_step_that_waited_only_for_the_lost_input_completes_when_it_is_lost():
+    barrier = StepBarrier({"state", "shaper"}, timeout_s=0.5, lost_after=1)
+    barrier.offer("shaper", 0, "h0", now_s=0.0)
+    barrier.offer("state", 0, "s0", now_s=0.0)
+    barrier.offer("state", 1, "s1", now_s=1.0)
+    barrier.offer("state", 2, "s2", now_s=1.4)  # the next state is already here
+    steps = barrier.expire(now_s=1.6)  # step 1 times out, the shaper is declared lost
+    assert [s.stamp_ns for s in steps] == [1, 2] and barrier.lost == {"shaper"}
+    assert barrier.counters.skipped == 0
+
+
+def test_lost_after_below_one_is_refused():
+    with pytest.raises(ValueError, match="lost_after"):
+        StepBarrier({"a"}, timeout_s=1.0, lost_after=0)
+
+
+def test_an_opened_step_times_out_even_if_no_input_for_it_ever_comes():
+    barrier = StepBarrier({"force"}, timeout_s=0.5, lost_after=2)
+    assert len(barrier.offer("force", 1, "f1", now_s=0.0)) == 1
+    barrier.open(2, now_s=1.0)  # the plant published step 2; the drive is silent
+    assert barrier.expire(now_s=1.2) == []
+    [step] = barrier.expire(now_s=1.6)
+    assert step.stamp_ns == 2 and step.inputs["force"] == "f1" and step.missing == ("force",)
+    barrier.open(3, now_s=2.0)
+    [step] = barrier.expire(now_s=2.6)
+    assert barrier.lost == {"force"}
+    barrier.open(4, now_s=3.0)  # the only input is lost: nothing to wait for
+    assert not barrier.waiting
+
+
+def test_an_answered_step_is_not_opened_again():
+    barrier = StepBarrier({"force"}, timeout_s=0.5)
+    barrier.offer("force", 5, "f5", now_s=0.0)
+    barrier.open(5, now_s=0.0)
+    barrier.open(4, now_s=0.0)
+    assert not barrier.waiting

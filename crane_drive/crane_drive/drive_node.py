@@ -22,9 +22,11 @@ from crane_common import crane as crane_desc
 from crane_common.lockstep import StepBarrier
 from crane_common.ros import (
     CONTROL_QOS,
+    WARN,
     WATCH_PERIOD_S,
     Diagnostics,
     ValidatedParameters,
+    barrier_report,
     run,
     wall_now,
     wall_timer,
@@ -129,12 +131,15 @@ class DriveNode(Node):
     def _report(self):
         values: dict[str, Any] = dict(self.bridge.counters.as_dict())
         values["cancel_requests"] = self.cancel_requests
-        values["lockstep_timeouts"] = self._barrier.counters.timed_out
+        lockstep, lost = barrier_report(self._barrier)
+        values.update(lockstep)
         cmd = self.last_command
         if cmd is None:
             return 1, "waiting for state feedback", values
         values["status"] = cmd.status.value
         values["source"] = cmd.source.value if cmd.source else ""
+        if lost and not cmd.level:  # the bridge's levels are ints, 0 is OK
+            return WARN, f"{cmd.message}; {lost}", values
         return cmd.level, cmd.message, values
 
 

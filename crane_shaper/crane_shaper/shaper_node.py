@@ -26,6 +26,7 @@ from crane_common.ros import (
     WATCH_PERIOD_S,
     Diagnostics,
     ValidatedParameters,
+    barrier_report,
     run,
     wall_now,
     wall_timer,
@@ -120,15 +121,16 @@ class ShaperNode(Node):
 
     def _report(self):
         c = self.stage.counters
-        b = self._barrier.counters
+        lockstep, lost = barrier_report(self._barrier)
         values = {
             "kind": self.stage.config.kind,
             "accepted": c.accepted,
             "timeouts": c.timeouts,
-            "steps": b.completed,
-            "lockstep_timeouts": b.timed_out,
+            **lockstep,
             **{f"rejected_{k}": v for k, v in sorted(c.rejected.items())},
         }
+        if lost:
+            return WARN, lost, values
         if c.rejected:
             return WARN, "joystick demands rejected (set to zero: sway-free stop)", values
         return OK, "shaping", values

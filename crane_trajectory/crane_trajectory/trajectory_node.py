@@ -29,9 +29,11 @@ from crane_common.ros import (
     ACTION_SERVICE_QOS,
     CONTROL_QOS,
     OK,
+    WARN,
     WATCH_PERIOD_S,
     Diagnostics,
     ValidatedParameters,
+    barrier_report,
     run,
     wall_now,
     wall_timer,
@@ -193,13 +195,10 @@ class TrajectoryNode(Node):
                 )
 
     def _report(self):
-        b = self._barrier.counters
-        values = {
-            "busy": self.stage.busy,
-            "steps": b.completed,
-            "lockstep_timeouts": b.timed_out,
-            "profile": self.stage.config.profile,
-        }
+        lockstep, lost = barrier_report(self._barrier)
+        values = {"busy": self.stage.busy, **lockstep, "profile": self.stage.config.profile}
+        if lost:
+            return WARN, lost, values
         return OK, "moving" if self.stage.busy else "idle", values
 
 
