@@ -57,6 +57,15 @@ NODE_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec(
         "lockstep_timeout", 1.0, "wall time to wait for a step's drive force", "s", 0.001, 60.0
     ),
+    ParamSpec(
+        "drive_timeout",
+        0.1,
+        "simulated time without a valid drive force after which the drives quick-stop "
+        "(real_time mode; in lockstep the barrier decides)",
+        "s",
+        0.001,
+        10.0,
+    ),
     ParamSpec("paused", False, "hold the simulation (no stepping, nothing published)"),
     ParamSpec("initial.trolley_position", 0.0, "trolley position at start", "m"),
     ParamSpec("initial.gantry_position", 0.0, "gantry position at start", "m"),

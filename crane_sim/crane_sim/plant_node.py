@@ -12,6 +12,13 @@ Clock modes (parameter ``clock_mode``):
 * ``real_time``: a wall timer steps the plant every 1/publish_rate / real_time_factor
   seconds with the latest valid force.
 
+The drive is lost when no valid force has come for ``drive_timeout`` simulated seconds (real
+time), or when the lockstep barrier has declared the force lost (three timeouts in a row).
+The plant then does what the drives of a real crane do when their master goes silent: a
+quick stop on their own ramps (:mod:`crane_sim.quick_stop`), never the last force held. In
+lockstep the plant then steps on its own at ``FREE_RUN_FACTOR`` x real time so that the stop
+plays out; a force for the current step resumes lockstep.
+
 While ``paused`` is true nothing is stepped (bringup unpauses once the graph is connected).
 A NaN, infinite or out-of-range force is never applied: the last valid one is held and the
 rejection counted and reported on /diagnostics.
@@ -46,6 +53,10 @@ from crane_interfaces.msg import DriveForce, SwayAngle, TrolleyState
 from crane_sim.config import NODE_SPECS, build_params, force_rejection, sim_specs
 from crane_sim.messages import output_messages
 from crane_sim.model import CraneParams, CranePlant, PlantOutput
+from crane_sim.quick_stop import AxisStop, QuickStop
+
+# Simulated seconds per wall second while a lockstep plant steps without its drive.
+FREE_RUN_FACTOR = 4.0
 
 
 class PlantNode(Node):
@@ -57,6 +68,9 @@ class PlantNode(Node):
         self.rejected: dict[str, int] = {}
         self.steps = 0
         self._force = DriveForce()  # last valid force: zero until the drive answers
+        self._force_time: float | None = None  # sim time the last valid force came [s]
+        self._quick_stop: QuickStop | None = None  # engaged while the drive is lost
+        self.drive_lost_events = 0
         self._gate = ValidatedParameters(
             self, crane_desc.SPECS + sim_specs() + NODE_SPECS, self._build, self._commit
         )
@@ -113,6 +127,7 @@ class PlantNode(Node):
         self._paused = values["paused"]
         self._mode = values["clock_mode"]
         self._dt_control = 1.0 / values["publish_rate"]
+        self._drive_timeout = values["drive_timeout"]
         self._frame = values["frame_id"]
         if hasattr(self, "_rt_timer"):
             self._rt_timer.timer_period_ns = round(
@@ -130,10 +145,14 @@ class PlantNode(Node):
             )
         else:
             self._force = msg
+            self._force_time = self._plant.time
         if self._mode != "lockstep":
             return
+        stamp = stamp_ns(msg.header.stamp)
+        if "force" in self._barrier.lost and stamp != self._published_ns:
+            return  # a drive coming back answers an old step; lockstep resumes on the current
         # A rejected force still answers its step: the plant holds the last valid force.
-        for _step in self._barrier.offer("force", stamp_ns(msg.header.stamp), msg, wall_now()):
+        for _step in self._barrier.offer("force", stamp, msg, wall_now()):
             self._advance_and_publish()
 
     def _on_lockstep_watch(self) -> None:
@@ -148,16 +167,60 @@ class PlantNode(Node):
                 throttle_duration_sec=1.0,
             )
             self._advance_and_publish()
+        if "force" in self._barrier.lost:
+            for _ in range(max(1, round(FREE_RUN_FACTOR * WATCH_PERIOD_S / self._dt_control))):
+                self._advance_and_publish()
 
     def _on_rt_tick(self) -> None:
         if self._mode == "real_time" and not self._paused:
             self._advance_and_publish()
 
+    def _drive_lost(self) -> bool:
+        if self._mode == "lockstep":
+            return "force" in self._barrier.lost
+        # Never answered yet is not lost: the crane is at rest until the drive first speaks.
+        age = None if self._force_time is None else self._plant.time - self._force_time
+        return age is not None and age > self._drive_timeout + 1e-9
+
     def _advance_and_publish(self) -> None:
-        f = self._force
-        self._plant.advance(f.trolley, f.gantry, f.hoist_rate, self._dt_control)
+        if self._drive_lost():
+            out = self._plant.output()
+            if self._quick_stop is None:
+                self._quick_stop = self._engage_quick_stop(out)
+            ft, fg, hr = self._quick_stop.command(
+                out.time, out.trolley_velocity, out.gantry_velocity
+            )
+        else:
+            if self._quick_stop is not None:
+                self.get_logger().info("drive force back: quick stop released")
+                self._quick_stop = None
+            ft, fg, hr = self._force.trolley, self._force.gantry, self._force.hoist_rate
+        self._plant.advance(ft, fg, hr, self._dt_control)
         self.steps += 1
         self._publish()
+
+    def _engage_quick_stop(self, out: PlantOutput) -> QuickStop:
+        self.drive_lost_events += 1
+        self.get_logger().error(
+            f"drive lost at t={out.time:.3f} s: quick stop on the drives' own ramps "
+            f"(trolley {out.trolley_velocity:+.2f} m/s, gantry {out.gantry_velocity:+.2f} m/s)"
+        )
+        p, c = self._params, self.crane
+        return QuickStop(
+            trolley=AxisStop(
+                p.trolley_mass + p.payload_mass, c.trolley_max_accel, c.trolley_max_force
+            ),
+            gantry=AxisStop(
+                p.trolley_mass + p.gantry_mass + p.payload_mass,
+                c.gantry_max_accel,
+                c.gantry_max_force,
+            ),
+            hoist_deceleration=c.hoist_max_accel,
+            t0=out.time,
+            trolley_v0=out.trolley_velocity,
+            gantry_v0=out.gantry_velocity,
+            hoist_v0=out.rope_rate,
+        )
 
     def _publish(self) -> None:
         out: PlantOutput = self._plant.output()
@@ -170,6 +233,8 @@ class PlantNode(Node):
         self._state_pub.publish(state)
         self._sway_pub.publish(sway)
         self._published_ns = ns
+        if self._mode == "lockstep":
+            self._barrier.open(ns, wall_now())
         if self.steps % max(1, round(0.1 / self._dt_control)) == 0:
             self._marker_pub.publish(self._markers(out, clock.clock))
 
@@ -206,6 +271,7 @@ class PlantNode(Node):
             "steps": self.steps,
             "lockstep_timeouts": c.timed_out,
             "late_forces": c.late,
+            "drive_lost_events": self.drive_lost_events,
             **{f"rejected_{k}": v for k, v in sorted(self.rejected.items())},
         }
 
@@ -213,6 +279,8 @@ class PlantNode(Node):
         values = {**self.counters(), "clock_mode": self._mode, "paused": self._paused}
         if self._plant is not None:
             values["sim_time_s"] = f"{self._plant.time:.3f}"
+        if self._quick_stop is not None:
+            return ERROR, "drive lost: quick stop on the drives' own ramps", values
         if self.rejected:
             return WARN, "drive forces rejected (held the last valid one)", values
         if self._barrier.counters.timed_out:
