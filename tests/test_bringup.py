@@ -161,9 +161,11 @@ def test_koper_demo_runs_in_lockstep_with_its_baseline(tmp_path):
         assert EXPECTED_TOPICS <= set(_counts_rosbags(bag))
 
 
-def _start_bringup(tmp_path: Path, *extra: str) -> tuple[subprocess.Popen, dict[str, int]]:
+def _start_bringup(
+    tmp_path: Path, *extra: str, scenario: str = "paper-000"
+) -> tuple[subprocess.Popen, dict[str, int]]:
     proc = subprocess.Popen(
-        [str(BIN / "crane-bringup"), "paper-000", "--no-compare", *extra],
+        [str(BIN / "crane-bringup"), scenario, "--no-compare", *extra],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -179,16 +181,60 @@ def _start_bringup(tmp_path: Path, *extra: str) -> tuple[subprocess.Popen, dict[
 
 
 @pytest.mark.parametrize("victim", ["plant", "shaper", "trajectory", "drive"])
-def test_a_node_killed_mid_run_fails_the_run_by_name(tmp_path, victim):
-    proc, pids = _start_bringup(tmp_path)
-    os.kill(pids[victim], signal.SIGKILL)
-    out, err = proc.communicate(timeout=60)
-    assert proc.returncode == 1
-    assert f"{victim} died" in err
-    from crane_bringup.supervisor import pid_alive
+def test_a_node_killed_mid_move_is_named_and_the_crane_stops(
+    tmp_path, victim, ros_context, spin_until
+):
+    """paper-001's 40 m move, each node SIGKILLed at cruise (2 m/s); see README Reliability."""
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
 
+    from crane_bringup.supervisor import pid_alive
+    from crane_common.ros import CONTROL_QOS
+    from crane_interfaces.msg import TrolleyState
+
+    bag, summary = tmp_path / "bag", tmp_path / "summary.json"
+    proc, pids = _start_bringup(
+        tmp_path, "--record", str(bag), "--json", str(summary), scenario="paper-001"
+    )
+    node = Node("kill_watch", context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    speed = [0.0]
+    node.create_subscription(
+        TrolleyState,
+        "/crane/trolley_state",
+        lambda m: speed.__setitem__(0, m.trolley_velocity),
+        CONTROL_QOS,
+    )
+    try:
+        assert spin_until(executor, lambda: speed[0] > 1.9, 60.0), "the move never cruised"
+        os.kill(pids[victim], signal.SIGKILL)
+        out, err = proc.communicate(timeout=200)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+    assert proc.returncode == 1, out + err
+    assert f"{victim} died" in err
     for name, pid in pids.items():  # nothing left behind
         assert not pid_alive(pid), name
+    info = _run("crane-bag", "info", str(bag), "--json")
+    assert info.returncode == 0, info.stderr
+    assert json.loads(info.stdout)["topics"]["/crane/trolley_state"]["count"] > 100
+    if victim == "plant":  # the crane itself is gone: nothing to stop, the run ends there
+        assert "fault stop" not in err
+        return
+    stop = json.loads(summary.read_text())["paper-001"]["fault_stop"]
+    assert "fault stop: at rest" in err
+    assert stop["at_rest"], stop
+    assert -17.0 < stop["trolley_position_m"] < 37.0
+    if victim == "drive":
+        # The drives' quick stop on their own ramps: safe, not sway-free (about a / g).
+        assert stop["peak_sway_rad"] < 0.1
+    else:
+        # The drive's sway-free stop (trajectory lost) or the move ends on its own (shaper).
+        assert stop["residual_sway_rad"] < 0.01, stop
+    if victim == "shaper":
+        assert stop["trolley_position_m"] == pytest.approx(25.0, abs=0.01)
 
 
 def test_recorder_killed_with_sigkill_leaves_a_readable_bag(tmp_path):

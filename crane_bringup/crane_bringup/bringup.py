@@ -32,7 +32,14 @@ from typing import Any
 import numpy as np
 
 from crane_bringup import graph, paths
-from crane_bringup.metrics import RunArrays, format_summary, run_metrics
+from crane_bringup.metrics import (
+    FaultStopWatch,
+    RunArrays,
+    fault_stop_metrics,
+    format_fault_stop,
+    format_summary,
+    run_metrics,
+)
 from crane_bringup.scenario import MoveAction, Scenario, ScenarioError, dump, load
 from crane_bringup.supervisor import Supervisor
 
@@ -50,6 +57,31 @@ class RunOutcome:
     metrics: dict[str, Any] | None
     message: str
     goals: list[dict[str, Any]]
+    fault_stop: dict[str, Any] | None = None
+
+
+# The nodes whose death leaves a crane that can still be brought to rest: the plant goes on
+# simulating, the drive stops sway-free on a lost reference, the plant's drives quick-stop
+# on a lost drive bridge. A dead plant is the crane itself gone; a dead recorder is a lost
+# recording, and the run stops there.
+CAN_STOP_WITHOUT = {"shaper", "trajectory", "drive"}
+FAULT_STOP_WALL_S = 120.0
+
+
+def fault_stop(player, spin_until) -> dict[str, Any]:
+    """Keep the rest of the graph running after a node died until the crane is at rest.
+
+    The player lets go of the joystick and sends nothing more; each surviving stage's
+    lockstep barrier stops waiting for the dead one after three timeouts, and the stop is
+    the survivors' own (see CAN_STOP_WITHOUT). Returns :func:`fault_stop_metrics`.
+    """
+    log = player.log
+    watch = FaultStopWatch(t_fault=log.t[-1] if log.t else 0.0)
+    player.enter_fault()
+    spin_until(
+        lambda: watch.update(log.t, log.trolley_velocity, log.gantry_velocity), FAULT_STOP_WALL_S
+    )
+    return fault_stop_metrics(_arrays(log), watch)
 
 
 def _arrays(log) -> RunArrays:
@@ -128,14 +160,17 @@ def run_graph(
         )
         executor.add_node(player)
 
+        dead_seen: dict[str, int] = {}
+
         def spin_until(pred, timeout: float, what: str) -> str | None:
             deadline = time.monotonic() + timeout
             while not pred():
                 if stop_flag[0]:
                     raise Interrupted
-                died = sup.dead()
+                died = [(n, c) for n, c in sup.dead() if n not in dead_seen]
                 if died:
                     name, code = died[0]
+                    dead_seen[name] = code
                     return (
                         f"{name} died (exit code {code}) while {what}; its last log "
                         f"lines:\n{sup.last_lines(name)}"
@@ -160,7 +195,11 @@ def run_graph(
         budget = scenario.duration * (1.5 if not lockstep else 20.0) + 60.0
         failure = spin_until(lambda: player.done, budget, "running the scenario")
         if failure:
-            return RunOutcome(EXIT_FAILED, None, failure, player.log.goals)
+            fault = None
+            if set(dead_seen) & CAN_STOP_WITHOUT:
+                fault = fault_stop(player, lambda pred, wall: spin_until(pred, wall, "stopping"))
+                failure += f"\n{format_fault_stop(fault)}"
+            return RunOutcome(EXIT_FAILED, None, failure, player.log.goals, fault)
         paused = player.pause_plant()
         spin_until(paused.done, 5.0, "finishing")
         metrics = run_metrics(_arrays(player.log), scenario.phases(), goals_by_time(scenario))
@@ -265,6 +304,8 @@ def main(argv: list[str] | None = None) -> int:
             if outcome.exit_code != EXIT_OK:
                 print(f"crane-bringup: {sc.name} FAILED: {outcome.message}", file=sys.stderr)
                 code = outcome.exit_code
+                if outcome.fault_stop is not None:
+                    summary[sc.name] = {"fault_stop": outcome.fault_stop, "wall_s": wall}
                 break
             print(format_summary(f"{sc.name} ({wall:.1f} s wall)", outcome.metrics))
             for g in outcome.goals:

@@ -128,3 +128,86 @@ def format_summary(title: str, metrics: dict[str, Any]) -> str:
             f"{m['peak_force_n'] / 1e3:>12.1f}{fmt(arr, '.4f'):>13}"
         )
     return "\n".join(lines)
+
+
+# A fault stop (a node died mid-run) is over when every travel speed has stayed under
+# REST_SPEED_M_S for FAULT_SETTLE_S simulated seconds; it is given up FAULT_MAX_S after the
+# fault. The rest speed allows for a quick-stopped drive that gives way to the swinging load.
+REST_SPEED_M_S = 0.05
+FAULT_SETTLE_S = 5.0
+FAULT_MAX_S = 60.0
+
+
+@dataclass
+class FaultStopWatch:
+    """Follows the crane after a fault until it is at rest, reading only new samples."""
+
+    t_fault: float
+    rest_speed: float = REST_SPEED_M_S
+    settle_s: float = FAULT_SETTLE_S
+    max_s: float = FAULT_MAX_S
+    rest_since: float | None = None  # sim time from which every speed stayed at rest [s]
+    last_t: float | None = None
+    _seen: int = 0
+
+    def update(self, t: list[float], *speeds: list[float]) -> bool:
+        """Feed the run's samples so far (time and each axis's speed); True once done."""
+        for i in range(self._seen, len(t)):
+            if t[i] < self.t_fault:
+                continue
+            self.last_t = t[i]
+            if max(abs(v[i]) for v in speeds) < self.rest_speed:
+                if self.rest_since is None:
+                    self.rest_since = t[i]
+            else:
+                self.rest_since = None
+        self._seen = len(t)
+        return self.at_rest or self.given_up
+
+    @property
+    def at_rest(self) -> bool:
+        return (
+            self.rest_since is not None
+            and self.last_t is not None
+            and self.last_t - self.rest_since >= self.settle_s - 1e-9
+        )
+
+    @property
+    def given_up(self) -> bool:
+        return self.last_t is not None and self.last_t - self.t_fault >= self.max_s - 1e-9
+
+
+def fault_stop_metrics(run: RunArrays, watch: FaultStopWatch) -> dict[str, Any]:
+    """How the crane stopped after the fault at ``watch.t_fault``.
+
+    ``residual_sway_rad`` is the max sway over the rest window (from when the crane came to
+    rest to the end), ``peak_sway_rad`` the max from the fault on.
+    """
+    after = run.t >= watch.t_fault - 1e-9
+    out: dict[str, Any] = {
+        "fault_at_s": float(watch.t_fault),
+        "at_rest": watch.at_rest,
+        "stopped_after_s": None,
+        "peak_sway_rad": float(np.max(run.sway[after])) if np.any(after) else None,
+        "residual_sway_rad": None,
+        "trolley_position_m": float(run.trolley_position[-1]) if len(run.t) else None,
+    }
+    if watch.at_rest:
+        rest = run.t >= watch.rest_since - 1e-9
+        out["stopped_after_s"] = float(watch.rest_since - watch.t_fault)
+        out["residual_sway_rad"] = float(np.max(run.sway[rest]))
+    return out
+
+
+def format_fault_stop(m: dict[str, Any]) -> str:
+    if not m["at_rest"]:
+        return (
+            f"fault stop: the crane did not come to rest within {FAULT_MAX_S:g} s of the fault "
+            f"at t={m['fault_at_s']:.2f} s (peak sway {m['peak_sway_rad']:.4f} rad)"
+        )
+    return (
+        f"fault stop: at rest {m['stopped_after_s']:.2f} s after the fault at "
+        f"t={m['fault_at_s']:.2f} s; residual sway {m['residual_sway_rad']:.2e} rad over the "
+        f"last {FAULT_SETTLE_S:g} s (peak {m['peak_sway_rad']:.4f} rad after the fault), "
+        f"trolley at {m['trolley_position_m']:.3f} m"
+    )

@@ -47,6 +47,7 @@ class RunLog:
     trolley_position: list[float] = field(default_factory=list)
     trolley_velocity: list[float] = field(default_factory=list)
     gantry_position: list[float] = field(default_factory=list)
+    gantry_velocity: list[float] = field(default_factory=list)
     rope_length: list[float] = field(default_factory=list)
     trolley_angle: dict[int, float] = field(default_factory=dict)  # by stamp ns
     gantry_angle: dict[int, float] = field(default_factory=dict)
@@ -71,6 +72,7 @@ class ScenarioPlayer(Node):
         self.log = RunLog()
         self.done = False
         self.started = False
+        self.fault = False  # a node died: only answer steps, with the joystick released
         self._timeline = TimelineCursor(scenario)
         self._demand = JoystickAction(enable=False)
         self._goal_handle = None
@@ -168,11 +170,13 @@ class ScenarioPlayer(Node):
         log.trolley_position.append(msg.trolley_position)
         log.trolley_velocity.append(msg.trolley_velocity)
         log.gantry_position.append(msg.gantry_position)
+        log.gantry_velocity.append(msg.gantry_velocity)
         log.rope_length.append(msg.rope_length)
-        if t >= self.scenario.duration - 1e-9:
+        if t >= self.scenario.duration - 1e-9 and not self.fault:
             self.done = True
-        for action in self._timeline.due(t):
-            self._dispatch(action, t)
+        if not self.fault:
+            for action in self._timeline.due(t):
+                self._dispatch(action, t)
         self._held_stamp = msg.header.stamp
         if self.lockstep and self._pending:
             self._release()  # publishes once every pending answer is in (now or later)
@@ -248,6 +252,22 @@ class ScenarioPlayer(Node):
             duration=result.duration,
             residual_sway=result.residual_sway,
         )
+
+    def enter_fault(self) -> None:
+        """A node died: stop the scenario and keep answering steps while the crane stops.
+
+        The operator lets go of the joystick (dead-man released), no more goals or cancels
+        are sent (an answer from a dead server would never come), and the run goes on past
+        the scenario's end until bringup has seen the crane come to rest.
+        """
+        self.fault = True
+        self.done = False
+        self._demand = JoystickAction(trolley=0.0, gantry=0.0, hoist=0.0, enable=False)
+        held = self.lockstep and bool(self._pending)
+        self._pending.clear()
+        self._sent.clear()
+        if held:
+            self._publish_joystick()  # the step held back for an answer is released
 
     def _release(self) -> None:
         if self._pending and all(f.done() for f in self._pending):
