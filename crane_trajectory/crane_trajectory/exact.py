@@ -78,6 +78,7 @@ def suspension_accelerations(
     rope_rate: np.ndarray,
     gravity: float,
     xp: Any = np,
+    trig: tuple[Any, Any, Any, Any] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Suspension-point accelerations ``(x_acc, y_acc)`` [m/s^2] that realize the angles.
 
@@ -93,9 +94,10 @@ def suspension_accelerations(
         g [m/s^2].
     xp
         ``numpy`` (arrays) or ``math`` (floats, faster for one sample).
+    trig
+        ``(sin alpha, cos alpha, sin beta, cos beta)`` if the caller has them already.
     """
-    sa, ca = xp.sin(alpha), xp.cos(alpha)
-    sb, cb = xp.sin(beta), xp.cos(beta)
+    sa, ca, sb, cb = trig if trig is not None else _trig(alpha, beta, xp)
     a_alpha = -gravity * sa - 2.0 * rope_rate * cb * alpha_d + 2.0 * rope * sb * alpha_d * beta_d
     a_beta = -gravity * sb * ca - rope * sb * cb * alpha_d**2 - 2.0 * rope_rate * beta_d
     x_acc = (a_alpha - rope * cb * alpha_dd) / ca
@@ -119,15 +121,16 @@ def drive_forces(
     gantry_mass: float,
     payload_mass: float,
     xp: Any = np,
+    trig: tuple[Any, Any, Any, Any] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Drive forces ``(F_x, F_y)`` [N] of the nominal plant for the planned motion.
 
     :math:`F_x = (M+m)\\ddot x + m(\\ell c_\\beta s_\\alpha)''`,
-    :math:`F_y = (M+M_g+m)\\ddot y + m(\\ell s_\\beta)''`.
+    :math:`F_y = (M+M_g+m)\\ddot y + m(\\ell s_\\beta)''`. ``trig`` as for
+    :func:`suspension_accelerations`.
     """
     m = payload_mass
-    sa, ca = xp.sin(alpha), xp.cos(alpha)
-    sb, cb = xp.sin(beta), xp.cos(beta)
+    sa, ca, sb, cb = trig if trig is not None else _trig(alpha, beta, xp)
     w = cb * sa
     w_d = cb * ca * alpha_d - sb * sa * beta_d
     w_dd = (
@@ -143,6 +146,10 @@ def drive_forces(
     return fx, fy
 
 
+def _trig(alpha: Any, beta: Any, xp: Any) -> tuple[Any, Any, Any, Any]:
+    return xp.sin(alpha), xp.cos(alpha), xp.sin(beta), xp.cos(beta)
+
+
 # ----------------------------------------------------------------------------- pieces
 
 
@@ -150,6 +157,9 @@ def drive_forces(
 class _Basis:
     nodes: np.ndarray  # Gauss-Legendre nodes on [-1, 1]
     inv_vander_t: np.ndarray  # values @ inv_vander_t -> monomial coefficients in s
+    end_weights: np.ndarray  # values @ end_weights -> P(-1), P(1), Q(-1), Q(1) (see below)
+    knot_weights: np.ndarray  # values @ knot_weights -> P(1) - P(-1), Q(1) - Q(-1) - 2 P(-1)
+    cubic_block: np.ndarray  # (4, n): Taylor coefficients in s -> values at the nodes
 
 
 _BASES: dict[int, _Basis] = {}
@@ -161,9 +171,38 @@ def basis(n: int) -> _Basis:
     if b is None:
         nodes, _ = np.polynomial.legendre.leggauss(n)
         vander = np.vander(nodes, n, increasing=True)
-        b = _Basis(nodes, np.linalg.inv(vander).T)
+        inv_t = np.linalg.inv(vander).T
+        # s^m / m! at the nodes (Taylor terms of a cubic in s)
+        block = np.vander(nodes, 4, increasing=True).T / np.array([1.0, 1.0, 2.0, 6.0])[:, None]
+        ends = inv_t @ _integration_weights(n)[0]
+        knots = ends @ np.array([[-1.0, -2.0], [1.0, 0.0], [0.0, -1.0], [0.0, 1.0]])
+        b = _Basis(nodes, inv_t, ends, knots, block)
         _BASES[n] = b
     return b
+
+
+# Taylor rows of a cubic's value, rate and acceleration: the coefficient of s^m (times m!)
+# of derivative q is taylor[q + m] * half^m (row 4: zero, past the cubic)
+_SHIFT = np.array([[0, 1, 2, 3], [1, 2, 3, 4], [2, 3, 4, 4]])
+_HALF_POWERS = np.arange(4.0)[:, None]
+
+
+def cubic_nodes(taylor: Any, half: np.ndarray, n: int) -> np.ndarray:
+    """Value, first and second derivative at the ``n`` nodes of every piece of piecewise
+    cubics, each given by its value and first three derivatives at the piece midpoints
+    (``(4, pieces)`` arrays, or one ``(cubics, 4, pieces)`` array; every piece inside one
+    cubic).
+
+    With :math:`u = t - t_m = h s`: :math:`x + x_1 u + x_2 u^2/2 + x_3 u^3/6`. The Taylor
+    coefficients in :math:`s` of all the cubics go through one small matrix product: the
+    same polynomials as evaluating every node directly (to rounding), for a fraction of the
+    array operations. Returns a ``(cubics, 3, pieces, n)`` array.
+    """
+    k, npieces = len(taylor), len(half)
+    rows = np.zeros((k, 5, npieces))
+    rows[:, :4] = taylor
+    coef = rows[:, _SHIFT] * half**_HALF_POWERS  # (cubics, 3, 4, pieces)
+    return np.matmul(coef.transpose(0, 1, 3, 2), basis(n).cubic_block)
 
 
 def node_times(breaks: np.ndarray, n: int) -> np.ndarray:
@@ -179,7 +218,11 @@ def fit_pieces(values: np.ndarray, n: int) -> np.ndarray:
 
 
 def integrate_pieces(
-    breaks: np.ndarray, acc_coef: np.ndarray, x0: float, v0: float
+    breaks: np.ndarray,
+    acc_coef: np.ndarray,
+    x0: float,
+    v0: float,
+    half: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     r"""Position coefficients (``(pieces, n + 2)``, monomials in s) from acceleration ones.
 
@@ -188,40 +231,65 @@ def integrate_pieces(
     :math:`v = v_i + (h/2)(P(s) - P(-1))`,
     :math:`x = x_i + v_i (h/2)(s+1) + (h/2)^2 (Q(s) - Q(-1) - P(-1)(s+1))`.
 
+    ``half`` (the half piece lengths) may be passed when the caller has it already.
+
     Returns
     -------
     (coef, x_knots, v_knots): coefficients and position / velocity at every break.
     """
-    npieces, n = acc_coef.shape
-    k = np.arange(n)
-    w = _integration_weights(n)
-    half = 0.5 * (breaks[1:] - breaks[:-1])
-    m = acc_coef @ w  # columns: P(-1), P(1), Q(-1), Q(1)
-    p_m1, p_p1, q_m1, q_p1 = m[:, 0], m[:, 1], m[:, 2], m[:, 3]
+    if half is None:
+        half = 0.5 * (breaks[1:] - breaks[:-1])
+    ends = acc_coef @ _integration_weights(acc_coef.shape[1])[0]
+    x_knots, v_knots, aux = _knots(ends, half, x0, v0)
+    return _position_coef(acc_coef, half, x_knots, v_knots, aux), x_knots, v_knots
+
+
+def _knots(
+    ends: np.ndarray, half: np.ndarray, x0: float, v0: float
+) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Knot positions and velocities of :func:`integrate_pieces` from the end values
+    ``(pieces, 4)`` = ``P(-1), P(1), Q(-1), Q(1)`` (and what the position coefficients need
+    besides: ``P(-1)``, ``Q(-1)``, ``(h/2)^2``)."""
+    npieces = len(half)
+    p_m1, p_p1, q_m1, q_p1 = ends.T
+    half2 = half * half
     dv = half * (p_p1 - p_m1)
-    dx_free = half**2 * (q_p1 - q_m1 - 2.0 * p_m1)  # displacement with zero start speed
+    dx_free = half2 * (q_p1 - q_m1 - 2.0 * p_m1)  # displacement with zero start speed
     v_knots = np.empty(npieces + 1)
     v_knots[0] = v0
-    np.cumsum(dv, out=v_knots[1:])
-    v_knots[1:] += v0
+    v_knots[1:] = dv.cumsum() + v0
     x_knots = np.empty(npieces + 1)
     x_knots[0] = x0
-    np.cumsum(v_knots[:-1] * 2.0 * half + dx_free, out=x_knots[1:])
-    x_knots[1:] += x0
+    x_knots[1:] = (v_knots[:-1] * 2.0 * half + dx_free).cumsum() + x0
+    return x_knots, v_knots, (p_m1, q_m1, half2)
+
+
+def _position_coef(
+    acc_coef: np.ndarray,
+    half: np.ndarray,
+    x_knots: np.ndarray,
+    v_knots: np.ndarray,
+    aux: tuple[np.ndarray, np.ndarray, np.ndarray],
+) -> np.ndarray:
+    """Position coefficients of :func:`integrate_pieces` from its knots."""
+    p_m1, q_m1, half2 = aux
+    npieces, n = acc_coef.shape
+    _, den = _integration_weights(n)
     v_start, x_start = v_knots[:-1], x_knots[:-1]
     coef = np.empty((npieces, n + 2))
-    coef[:, 2:] = (half**2)[:, None] * acc_coef / ((k + 1) * (k + 2))[None, :]
-    coef[:, 1] = v_start * half - half**2 * p_m1
-    coef[:, 0] = x_start + v_start * half + half**2 * (-q_m1 - p_m1)
-    return coef, x_knots, v_knots
+    coef[:, 2:] = half2[:, None] * acc_coef / den
+    coef[:, 1] = v_start * half - half2 * p_m1
+    coef[:, 0] = x_start + v_start * half + half2 * (-q_m1 - p_m1)
+    return coef
 
 
-_WEIGHTS: dict[int, np.ndarray] = {}
+_WEIGHTS: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
 
-def _integration_weights(n: int) -> np.ndarray:
-    w = _WEIGHTS.get(n)
-    if w is None:
+def _integration_weights(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(w, den)``: the (n, 4) end-value weights of P and Q, and (k+1)(k+2) (cached)."""
+    got = _WEIGHTS.get(n)
+    if got is None:
         k = np.arange(n)
         w = np.stack(
             [
@@ -232,8 +300,9 @@ def _integration_weights(n: int) -> np.ndarray:
             ],
             axis=1,
         )
-        _WEIGHTS[n] = w
-    return w
+        got = (w, ((k + 1) * (k + 2)).astype(float)[None, :])
+        _WEIGHTS[n] = got
+    return got
 
 
 def _horner(coef: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -264,16 +333,76 @@ class PiecewiseMotion:
     """
 
     def __init__(
-        self, breaks: np.ndarray, coef: np.ndarray, x_knots: np.ndarray, v_knots: np.ndarray
+        self,
+        breaks: np.ndarray,
+        coef: np.ndarray,
+        x_knots: np.ndarray,
+        v_knots: np.ndarray,
+        half: np.ndarray | None = None,
+        mid: np.ndarray | None = None,
     ) -> None:
         self.breaks = breaks
         self.x_knots = x_knots
         self.v_knots = v_knots
-        self._half = 0.5 * np.diff(breaks)
-        self._mid = 0.5 * (breaks[1:] + breaks[:-1])
-        self._c0 = coef
+        # half lengths and midpoints of the pieces (the caller may have them already)
+        self._half = 0.5 * np.diff(breaks) if half is None else half
+        self._mid = 0.5 * (breaks[1:] + breaks[:-1]) if mid is None else mid
+        self._c0_value = coef
+        self._lazy: tuple[Any, ...] | None = None
         self._coefs: tuple[np.ndarray, ...] | None = None
         self._rows: list[list[list[float]]] | None = None
+        self._lists: tuple[list[float], list[float], list[float]] | None = None
+
+    @classmethod
+    def from_nodes(
+        cls,
+        breaks: np.ndarray,
+        acc: list[np.ndarray],
+        start: list[tuple[float, float]],
+        half: np.ndarray,
+        mid: np.ndarray,
+    ) -> list[PiecewiseMotion]:
+        """The motions whose accelerations interpolate ``acc`` (``(pieces, n)`` arrays at the
+        Gauss nodes of :func:`node_times`), each from its ``(x0, v0)``: :func:`fit_pieces` and
+        :func:`integrate_pieces`, for several motions at once. The knots are computed now
+        (straight from the node values), the coefficients on first use: the planner's
+        sweeps only read the knots."""
+        n = acc[0].shape[1]
+        npieces = len(half)
+        if len(acc) == 1:  # one motion: 1-d knots, plain-float start
+            a = acc[0][None]
+            (x0, v0), shape = start[0], (1, npieces + 1)
+        else:
+            a = np.array(acc)  # (motions, pieces, n)
+            x0, v0 = np.array(start).T[:, :, None]
+            shape = (len(acc), npieces + 1)
+        dpv, dqx = np.moveaxis(a @ basis(n).knot_weights, 2, 0)  # (motions, pieces) each
+        # the speed gained on each piece, and the displacement from a standing start
+        v_knots = np.empty(shape)
+        v_knots[:, :1] = v0
+        v_knots[:, 1:] = (half * dpv).cumsum(axis=1) + v0
+        x_knots = np.empty(shape)
+        x_knots[:, :1] = x0
+        x_knots[:, 1:] = (v_knots[:, :-1] * 2.0 * half + half * half * dqx).cumsum(axis=1) + x0
+        out = []
+        for k in range(len(acc)):
+            m = cls(breaks, None, x_knots[k], v_knots[k], half, mid)  # type: ignore[arg-type]
+            m._lazy = (a[k], half, x_knots[k], v_knots[k])
+            out.append(m)
+        return out
+
+    @property
+    def _c0(self) -> np.ndarray:
+        """Position coefficients, monomials in s (``(pieces, n + 2)``)."""
+        if self._c0_value is None:
+            assert self._lazy is not None
+            acc, half, x_knots, v_knots = self._lazy
+            coef = fit_pieces(acc, acc.shape[1])
+            p_m1, _, q_m1, _ = (acc @ basis(acc.shape[1]).end_weights).T
+            aux = (p_m1, q_m1, half * half)
+            self._c0_value = _position_coef(coef, half, x_knots, v_knots, aux)
+            self._lazy = None
+        return self._c0_value
 
     @classmethod
     def constant(cls, position: float) -> PiecewiseMotion:
@@ -286,9 +415,28 @@ class PiecewiseMotion:
         )
 
     def knot(self, t: float) -> tuple[float, float]:
-        """Position and velocity at the break nearest to ``t`` (exact knot values)."""
-        i = int(np.argmin(np.abs(self.breaks - t)))
-        return float(self.x_knots[i]), float(self.v_knots[i])
+        """Position and velocity at the break nearest to ``t`` (exact knot values; the
+        earlier break on a tie)."""
+        if self._lists is None:
+            self._lists = (self.breaks.tolist(), self.x_knots.tolist(), self.v_knots.tolist())
+        b, xk, vk = self._lists
+        i = bisect.bisect_left(b, t)
+        if i == len(b) or (i > 0 and abs(b[i - 1] - t) <= abs(b[i] - t)):
+            i -= 1
+        return xk[i], vk[i]
+
+    def position(self, t: float) -> float:
+        """:meth:`evaluate`'s position at one time ``t`` (plain floats, the same arithmetic)."""
+        b = self.breaks
+        t = min(max(t, float(b[0])), float(b[-1]))
+        i = min(max(int(np.searchsorted(b, t, side="right")) - 1, 0), len(self._half) - 1)
+        half = float(self._half[i])
+        s = (t - float(self._mid[i])) / half
+        row = self._c0[i].tolist()
+        out = row[-1]
+        for c in reversed(row[:-1]):
+            out = out * s + c
+        return out
 
     def at(self, t: float) -> tuple[float, float, float, float]:
         """``(x, v, a, jerk)`` at one time ``t`` (plain floats; fast path for one sample)."""
@@ -310,6 +458,26 @@ class PiecewiseMotion:
             out.append(acc * scale)
             scale /= half
         return out[0], out[1], out[2], out[3]
+
+    def piece_positions(self, i: int, num: int) -> np.ndarray:
+        """``positions(np.linspace(breaks[i], breaks[i + 1], num))``, the same values, with
+        the piece's coefficients as plain floats (the end point belongs to the next piece)."""
+        b0, b1 = float(self.breaks[i]), float(self.breaks[i + 1])
+        t = np.linspace(b0, b1, num)
+        if not t[-2] < b1:  # a piece too short to hold the samples: the general path
+            return self.positions(t)
+        s = (t[:-1] - float(self._mid[i])) / float(self._half[i])
+        row = self._c0[i].tolist()
+        out = row[-1] * s + row[-2]
+        for c in reversed(row[:-2]):
+            out = out * s + c
+        return np.append(out, self.position(b1))
+
+    def positions(self, t: np.ndarray) -> np.ndarray:
+        """Position of :meth:`evaluate` only (the same arithmetic, less work)."""
+        t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), self.breaks[0], self.breaks[-1])
+        i = np.clip(np.searchsorted(self.breaks, t, side="right") - 1, 0, len(self._half) - 1)
+        return _horner(self._c0[i], (t - self._mid[i]) / self._half[i])
 
     def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``(x, v, a, jerk)`` at times ``t`` (clipped to the span)."""

@@ -120,6 +120,7 @@ from __future__ import annotations
 
 import bisect
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -165,7 +166,9 @@ class JerkLimitedShape:
             raise ValueError(f"t11={self.t11!r} must be finite and > 0 s")
         if not (math.isfinite(self.t12) and self.t12 >= 0.0):
             raise ValueError(f"t12={self.t12!r} must be finite and >= 0 s")
-        object.__setattr__(self, "_cache", self._build_tables())
+        # the evaluation tables are built on first use: the planner's root finding creates
+        # many shapes that are only ever used through SpeedChangeDesign
+        object.__setattr__(self, "_cache", None)
 
     @property
     def h(self) -> float:
@@ -193,6 +196,48 @@ class JerkLimitedShape:
         a, b = self.t11, self.t12
         return np.cumsum([0.0, a, b, a, a, b, a])
 
+    def design_pieces(self) -> tuple[list[float], tuple[list[float], ...], tuple[list[float], ...]]:
+        """Constant-jerk pieces of a rise-hold-fall built on this shape, for
+        :class:`SpeedChangeDesign` (cached; plain floats; zero-length pieces left out):
+        the local start times of the rise's pieces (the fall's are the same from its own
+        start), and the columns ``(jerk, r, r', r'')`` at the start of every piece, rise
+        then fall, with and without a hold piece in between.
+
+        In closed form: with :math:`a = t_{11}, b = t_{12}` the rise passes
+        :math:`(Ja^3/6, Ja^2/2, Ja)` after :math:`a`, :math:`(J(a^3/6 + a^2b/2 + ab^2/2),
+        J(a^2/2 + ab), Ja)` after :math:`a + b` and :math:`(1/2, J(a^2 + ab), 0)` at
+        :math:`T_h` (:math:`Jh = 1/2`); its second half is the point mirror
+        :math:`(1 - r, r', -r'')`, the fall the time reversal :math:`(1 - r, -r', -r'')`.
+        """
+        got = self.__dict__.get("_pieces")
+        if got is None:
+            a, b, j = self.t11, self.t12, self.jerk
+            ja = j * a
+            r1_a = 0.5 * ja * a
+            r0_a = r1_a * a / 3.0
+            r1_ab = r1_a + ja * b
+            r0_ab = r0_a + (r1_a + 0.5 * ja * b) * b
+            r1_h = r1_ab + r1_a
+            starts = [0.0, a, a + b, a + b + a, a + b + a + a, a + b + a + a + b]
+            jerk = [j, 0.0, -j, -j, 0.0, j]
+            r0 = [0.0, r0_a, r0_ab, 0.5, 1.0 - r0_ab, 1.0 - r0_a]
+            r1 = [0.0, r1_a, r1_ab, r1_h, r1_ab, r1_a]
+            r2 = [0.0, ja, ja, 0.0, -ja, -ja]
+            rise = [starts, jerk, r0, r1, r2]
+            if b == 0.0:  # no constant-acceleration pieces
+                rise = [[c[0], c[2], c[3], c[5]] for c in rise]
+            starts, jerk, r0, r1, r2 = rise
+            fall = ([-x for x in jerk], [1.0 - x for x in r0], [-x for x in r1], [-x for x in r2])
+            rise_cols = (jerk, r0, r1, r2)
+            hold = ([0.0], [1.0], [0.0], [0.0])
+            got = (
+                starts,
+                tuple(x + h + y for x, h, y in zip(rise_cols, hold, fall, strict=True)),
+                tuple(x + y for x, y in zip(rise_cols, fall, strict=True)),
+            )
+            object.__setattr__(self, "_pieces", got)
+        return got
+
     def _build_tables(self) -> tuple[np.ndarray, ...]:
         starts = self.breaks()[:-1]
         dur = np.diff(self.breaks())
@@ -210,6 +255,8 @@ class JerkLimitedShape:
     def evaluate(self, tau: np.ndarray) -> tuple[np.ndarray, ...]:
         """``(r, r', r'', r''')`` at local times ``tau`` [s] (0 before, 1 after the rise)."""
         tau = np.asarray(tau, dtype=float)
+        if self._cache is None:  # type: ignore[attr-defined]
+            object.__setattr__(self, "_cache", self._build_tables())
         starts, sig, r0, r1, r2 = self._cache  # type: ignore[attr-defined]
         k = np.clip(np.searchsorted(starts, tau, side="right") - 1, 0, 5)
         u = tau - starts[k]
@@ -344,34 +391,122 @@ def _rate_terms(channels: tuple[Channel, ...]) -> tuple[tuple[float, float, floa
 
 def _unit_rate(
     t11: float, lam_shape: float, terms: tuple[tuple[float, float, float], ...]
-) -> tuple[float, float]:
-    """``(max_k c_k J rho_k / R_k, T_r)`` for a unit-peak rise; plain floats for speed."""
-    t12 = (-15.0 * t11 + math.sqrt(93.0 * t11 * t11 + 72.0 * lam_shape)) / 6.0
+) -> tuple[float, float, float, float]:
+    """``(w, dw/dt11, T_r, dT_r/dt11)`` of a unit-peak rise; ``w = max_k c_k J rho_k / R_k``.
+
+    Plain floats for speed. The slopes (of the active branch of every ``max``/``abs``) let
+    the root finders below take Newton steps.
+    """
+    q = math.sqrt(93.0 * t11 * t11 + 72.0 * lam_shape)
+    t12 = (-15.0 * t11 + q) / 6.0
     if t12 < 0.0:
-        t12 = 0.0
+        t12, d12 = 0.0, 0.0
+    else:
+        d12 = (-15.0 + 93.0 * t11 / q) / 6.0
     h = t11**3 + 1.5 * t11 * t11 * t12 + 0.5 * t11 * t12 * t12
+    dh = (
+        3.0 * t11 * t11
+        + 3.0 * t11 * t12
+        + 1.5 * t11 * t11 * d12
+        + 0.5 * t12 * t12
+        + t11 * t12 * d12
+    )
     jerk = 0.5 / h
+    djerk = -jerk * dh / h
     a2 = 0.5 * t11 * t11
     p = t11 * t12
-    worst = 0.0
+    dp = t12 + t11 * d12
+    worst, dworst = 0.0, 0.0
     for cr, lam, _ in terms:
-        rho = max(lam + a2, a2 + p, abs(a2 + p - lam), abs(2.0 * a2 + p - lam))
-        worst = max(worst, cr * jerk * rho)
-    return worst, 2.0 * (2.0 * t11 + t12)
+        # rho = max of four candidates (the first of equal ones), with its slope (a2' = t11)
+        rho, drho = lam + a2, t11
+        if a2 + p > rho:
+            rho, drho = a2 + p, t11 + dp
+        m3 = a2 + p - lam
+        if abs(m3) > rho:
+            rho, drho = abs(m3), math.copysign(t11 + dp, m3)
+        m4 = 2.0 * a2 + p - lam
+        if abs(m4) > rho:
+            rho, drho = abs(m4), math.copysign(2.0 * t11 + dp, m4)
+        val = cr * jerk * rho
+        if val > worst:
+            worst, dworst = val, cr * (djerk * rho + jerk * drho)
+    return worst, dworst, 2.0 * (2.0 * t11 + t12), 2.0 * (2.0 + d12)
 
 
 # T_h = 2 t11 + t12(t11) is smallest at t11 = sqrt(18 lambda / 217) (d T_h / d t11 = 0 with
 # the corrected t12): a shorter t11 would be slower as well as steeper, so it is the floor.
 _T11_OPT_FRACTION = math.sqrt(18.0 / 217.0)
 
+_Slope = Callable[[float], tuple[float, float]]
 
-def _bracket(fun, lo: float, hi: float) -> float:
-    """Grow ``hi`` until ``fun(hi) >= 0`` (``fun`` increasing), then root by brentq."""
-    while fun(hi) < 0.0:
+
+def _increasing_root(fun: _Slope, lo: float, hi: float, x: float) -> float:
+    """Root of an increasing ``fun`` with ``fun(lo) < 0 <= fun(hi)``, from ``x`` (``hi`` may
+    be ``inf``: then the bracket grows until its upper end is found).
+
+    ``fun(x)`` returns ``(value, slope)``. Newton steps kept inside the shrinking bracket (a
+    bisection step whenever a step would leave it), to full double precision: as safe as
+    brentq, with a few evaluations instead of brentq's ten or more (these roots are taken
+    in the planner's inner loop).
+    """
+
+    def inside(lo: float, hi: float) -> float:  # bisection, or growth with no upper end
+        if hi == math.inf:
+            if lo > 1e6:
+                raise ValueError("no jerk-limited rise meets the limits (t11 > 1e6 s)")
+            return 2.0 * lo
+        return 0.5 * (lo + hi)
+
+    if not lo < x < hi:
+        x = inside(lo, hi)
+    for _ in range(200):
+        f, df = fun(x)
+        if f == 0.0:
+            return x
+        if f < 0.0:
+            lo = x
+        else:
+            hi = x
+        nx = x - f / df if df > 0.0 else math.nan
+        if abs(nx - x) <= 4e-16 * abs(x):  # converged to rounding (False for NaN)
+            return nx
+        if not lo < nx < hi:  # also catches a NaN step
+            nx = inside(lo, hi)
+            if hi - lo <= 4e-16 * abs(hi):
+                return nx
+        x = nx
+    return x
+
+
+def _bracket_root(
+    fun: _Slope, lo: float, hi: float, f_lo: float, guess: float | None = None
+) -> float:
+    """Grow ``hi`` until ``fun(hi) >= 0`` (``fun`` increasing, ``fun(lo) = f_lo < 0``), then
+    the root from ``guess`` (default: the secant point). A guess with ``fun(guess) >= 0``
+    is itself the upper end."""
+    if guess is not None and lo < guess:
+        # start from the Newton step off the guess; the guess bounds the root on one side
+        f_g, df_g = fun(guess)
+        if f_g == 0.0:
+            return guess
+        if f_g > 0.0:
+            hi = guess
+        else:
+            lo, hi = guess, math.inf
+        return _increasing_root(fun, lo, hi, guess - f_g / df_g if df_g > 0.0 else guess)
+    f_hi = fun(hi)[0]
+    while f_hi < 0.0:
+        lo, f_lo = hi, f_hi
         hi *= 2.0
         if hi > 1e6:
             raise ValueError("no jerk-limited rise meets the limits (t11 > 1e6 s)")
-    return brentq(fun, lo, hi, xtol=1e-13, rtol=1e-12)
+        f_hi = fun(hi)[0]
+    if f_hi == 0.0:
+        return hi
+    if guess is None or not lo < guess < hi:
+        guess = lo - f_lo * (hi - lo) / (f_hi - f_lo)
+    return _increasing_root(fun, lo, hi, guess)
 
 
 def design_jerk_limited(
@@ -391,31 +526,85 @@ def design_jerk_limited(
     """
     terms = _rate_terms(channels)
     lo = _T11_OPT_FRACTION * math.sqrt(lam_shape)
-    if peak * _unit_rate(lo, lam_shape, terms)[0] <= 1.0:
+    w_lo = _unit_rate(lo, lam_shape, terms)[0]
+    if peak * w_lo <= 1.0:
         return _shape_for(lo, lam_shape)
+
     # the required rate peak * rho / (2h) falls monotonically with t11
-    t11 = _bracket(
-        lambda t: 1.0 - peak * _unit_rate(t, lam_shape, terms)[0], lo, math.sqrt(lam_shape)
+    def fun(t: float) -> tuple[float, float]:
+        w, dw, _, _ = _unit_rate(t, lam_shape, terms)
+        return 1.0 - peak * w, -peak * dw
+
+    t11 = _bracket_root(
+        fun, lo, math.sqrt(lam_shape), 1.0 - peak * w_lo, _full_guess(peak, lam_shape, terms)
     )
     return _shape_for(t11, lam_shape)
 
 
+def _full_guess(
+    peak: float, lam_shape: float, terms: tuple[tuple[float, float, float], ...]
+) -> float:
+    """Start for the root of :func:`design_jerk_limited`: per rate term, the t11 where
+    ``peak c J (lambda + t11^2 / 2) / R = 1`` (the usual binding part of rho, with the term's
+    lambda taken equal to the shape's), from the universal curve of ``_GUESS_TAU``."""
+    root = math.sqrt(lam_shape)
+    best = 0.0
+    for cr, _, _ in terms:
+        # in tau = t11 / sqrt(lambda): (1 + tau^2 / 2) / h(tau) = 2 sqrt(lambda) / (peak c)
+        best = max(best, _interp(2.0 * root / (peak * cr), _GUESS_G, _GUESS_TAU))
+    return best * root
+
+
+def _guess_curve() -> tuple[list[float], list[float]]:
+    tau = np.geomspace(_T11_OPT_FRACTION, 64.0, 256)
+    t12 = np.maximum(0.0, (-15.0 * tau + np.sqrt(93.0 * tau * tau + 72.0)) / 6.0)
+    h = tau**3 + 1.5 * tau * tau * t12 + 0.5 * tau * t12 * t12
+    g = np.minimum.accumulate((1.0 + 0.5 * tau * tau) / h)  # decreasing in tau
+    return g[::-1].tolist(), tau[::-1].tolist()  # increasing g, for the interpolation
+
+
+_GUESS_G, _GUESS_TAU = _guess_curve()
+
+
+def _short_gap(
+    dv: float,
+    lam_shape: float,
+    gravity: float,
+    peak_max: float,
+    terms: tuple[tuple[float, float, float], ...],
+) -> _Slope:
+    """``t11 -> (g peak(t11) T_r(t11) - dv, slope)``: the speed change of the fastest rise
+    with that ``t11`` (rate-active peak, at most ``peak_max``) minus the one wanted."""
+
+    def gap(t11: float) -> tuple[float, float]:
+        worst, dworst, t_r, dt_r = _unit_rate(t11, lam_shape, terms)
+        if worst == 0.0 or 1.0 / worst > peak_max:
+            return gravity * peak_max * t_r - dv, gravity * peak_max * dt_r
+        peak = 1.0 / worst
+        return gravity * peak * t_r - dv, gravity * (peak * dt_r - dworst * peak * peak * t_r)
+
+    return gap
+
+
 def _short_jerk(
-    dv: float, lam_shape: float, gravity: float, peak_max: float, channels: tuple[Channel, ...]
+    dv: float,
+    lam_shape: float,
+    gravity: float,
+    peak_max: float,
+    channels: tuple[Channel, ...],
+    t11_guess: float | None = None,
 ) -> tuple[JerkLimitedShape, float]:
-    """Rate-active rise for a speed change ``|dv|`` below the full-peak one (no hold)."""
-    terms = _rate_terms(channels)
+    """Rate-active rise for a speed change ``|dv|`` below the full-peak one (no hold).
 
-    def gap(t11: float) -> float:
-        worst, t_r = _unit_rate(t11, lam_shape, terms)
-        peak = peak_max if worst == 0.0 else min(1.0 / worst, peak_max)
-        return gravity * peak * t_r - dv
-
+    ``t11_guess`` only speeds up the root; the result does not depend on it.
+    """
+    gap = _short_gap(dv, lam_shape, gravity, peak_max, _rate_terms(channels))
     lo = _T11_OPT_FRACTION * math.sqrt(lam_shape)
-    if gap(lo) >= 0.0:  # even the fastest shape needs less than peak_max: amplitude-scale it
+    g_lo = gap(lo)[0]
+    if g_lo >= 0.0:  # even the fastest shape needs less than peak_max: amplitude-scale it
         sh = _shape_for(lo, lam_shape)
         return sh, dv / (gravity * sh.duration)
-    t11 = _bracket(gap, lo, math.sqrt(lam_shape))
+    t11 = _bracket_root(gap, lo, math.sqrt(lam_shape), g_lo, t11_guess)
     sh = _shape_for(t11, lam_shape)
     return sh, dv / (gravity * sh.duration)
 
@@ -450,36 +639,55 @@ class SpeedChangeDesign:
             raise ValueError(f"hold={self.hold!r} s must be finite and >= 0")
         if self.hold < 0.0:
             object.__setattr__(self, "hold", 0.0)
+        # Plain-float tables: the planner designs a few changes per exact sweep, so the
+        # construction is kept free of small numpy calls (arrays are made on first unit()).
         table = None
+        shape_duration = self.shape.duration
         if isinstance(self.shape, JerkLimitedShape):
-            # 13 constant-jerk pieces: rise, hold, fall (the fall is the time-reversed rise)
-            a, b, j = self.shape.t11, self.shape.t12, self.shape.jerk
-            dur = [a, b, a, a, b, a, self.hold, a, b, a, a, b, a]
-            sig = [j, 0.0, -j, -j, 0.0, j, 0.0, -j, 0.0, j, j, 0.0, -j]
-            keep = [k for k, d in enumerate(dur) if d > 0.0]
-            dur_a = np.array([dur[k] for k in keep])
-            sig_a = np.array([sig[k] for k in keep])
-            starts = np.concatenate([[0.0], np.cumsum(dur_a)[:-1]])
-            r0, r1, r2 = np.zeros(len(keep)), np.zeros(len(keep)), np.zeros(len(keep))
-            for k in range(len(keep) - 1):
-                d, jj = dur_a[k], sig_a[k]
-                r0[k + 1] = r0[k] + r1[k] * d + r2[k] * d * d / 2 + jj * d**3 / 6
-                r1[k + 1] = r1[k] + r2[k] * d + jj * d * d / 2
-                r2[k + 1] = r2[k] + jj * d
-                if keep[k + 1] == 6 or (keep[k + 1] == 7 and self.hold == 0.0):
-                    # the hold (or the peak) is exactly (1, 0, 0): no round-off drift there
-                    r0[k + 1], r1[k + 1], r2[k + 1] = 1.0, 0.0, 0.0
-            table = (starts, sig_a, r0, r1, r2)
+            # 13 constant-jerk pieces: rise, hold, fall (the fall is the time-reversed rise);
+            # the hold (or the peak) is exactly (1, 0, 0): no round-off drift there
+            local, with_hold, without = self.shape.design_pieces()
+            if self.hold > 0.0:
+                off = shape_duration + self.hold
+                starts = [*local, shape_duration, *(off + x for x in local)]
+                table = (starts, *with_hold)
+            else:
+                table = ([*local, *(shape_duration + x for x in local)], *without)
         object.__setattr__(self, "_table", table)
+        object.__setattr__(self, "_arrays", None)
+        object.__setattr__(self, "_duration", 2.0 * shape_duration + self.hold)
+        object.__setattr__(self, "_breaks", None)
 
     @property
     def duration(self) -> float:
-        return 2.0 * self.shape.duration + self.hold
+        return self._duration  # type: ignore[attr-defined]
+
+    @property
+    def cubic_pieces(
+        self,
+    ) -> tuple[list[float], list[float], list[float], list[float], list[float]] | None:
+        """The unit profile as constant-jerk pieces ``(starts, jerk, r, r', r'')`` (local
+        start times and the values there; plain lists), or ``None`` for the harmonic law."""
+        return self._table  # type: ignore[attr-defined]
 
     def breaks(self) -> np.ndarray:
         """Piece boundaries of the unit profile in local time, 0 .. duration."""
-        local = self.shape.breaks()
-        return np.concatenate([local, self.shape.duration + self.hold + local])
+        return np.array(self.break_list())
+
+    def break_list(self) -> list[float]:
+        """:meth:`breaks` as a plain list (cached)."""
+        out = self._breaks  # type: ignore[attr-defined]
+        if out is None:
+            if isinstance(self.shape, JerkLimitedShape):
+                local = [0.0]
+                for d in (self.shape.t11, self.shape.t12, self.shape.t11) * 2:
+                    local.append(local[-1] + d)
+            else:
+                local = [0.0, self.shape.duration]
+            off = self.shape.duration + self.hold
+            out = local + [off + x for x in local]
+            object.__setattr__(self, "_breaks", out)
+        return out
 
     def unit_at(self, tau: float) -> tuple[float, float, float, float]:
         """:meth:`unit` at one local time (plain floats)."""
@@ -488,11 +696,7 @@ class SpeedChangeDesign:
             return 0.0, 0.0, 0.0, 0.0
         table = self._table  # type: ignore[attr-defined]
         if table is not None:
-            lists = self.__dict__.get("_lists")
-            if lists is None:
-                lists = tuple(a.tolist() for a in table)
-                object.__setattr__(self, "_lists", lists)
-            starts, sig, r0, r1, r2 = lists
+            starts, sig, r0, r1, r2 = table
             k = min(max(bisect.bisect_right(starts, tau) - 1, 0), len(starts) - 1)
             u = tau - starts[k]
             j = sig[k]
@@ -519,7 +723,9 @@ class SpeedChangeDesign:
         inside = (tau > 0.0) & (tau < total)
         table = self._table  # type: ignore[attr-defined]
         if table is not None:
-            starts, sig, r0, r1, r2 = table
+            if self._arrays is None:  # type: ignore[attr-defined]
+                object.__setattr__(self, "_arrays", tuple(np.array(v) for v in table))
+            starts, sig, r0, r1, r2 = self._arrays  # type: ignore[attr-defined]
             k = np.clip(np.searchsorted(starts, tau, side="right") - 1, 0, len(starts) - 1)
             u = np.clip(tau, 0.0, total) - starts[k]
             j = sig[k]
@@ -632,7 +838,10 @@ class SpeedChangeDesigner:
             else design_harmonic(lam_shape)
         )
         self.dv_full = gravity * peak_max * self.full.duration
+        self._terms = _rate_terms(channels)
         self._curve: tuple[np.ndarray, np.ndarray] | None = None
+        # the same curve as plain lists (dv, duration, t11) for the scalar paths
+        self._curve_lists: tuple[list[float], list[float], list[float]] | None = None
 
     def design(self, dv: float) -> SpeedChangeDesign:
         """Design for ``|dv|`` [m/s] (the full-peak shape is reused for long changes)."""
@@ -642,8 +851,43 @@ class SpeedChangeDesigner:
             return SpeedChangeDesign(self.full, pk, dv / (g * pk) - self.full.duration)
         if self.law == "harmonic":
             return SpeedChangeDesign(self.full, dv / (g * self.full.duration), 0.0)
+        if self._terms:
+            # The sampled curve (dv at t11 = lo first, dv_full last) gives a close start for
+            # the (exact) root and, away from its ends, the bracket [lo, full t11]: the same
+            # root as _short_jerk, without evaluating the bracket ends.
+            dvs, _, t11s = self._lists()
+            if dvs[1] * (1.0 + 1e-9) < dv < self.dv_full * (1.0 - 1e-9):
+                lam = self.lam_shape
+                gap = _short_gap(dv, lam, g, pk, self._terms)
+                t11 = _increasing_root(gap, t11s[1], self.full.t11, _interp(dv, dvs, t11s))
+                shape = _shape_for(t11, lam)
+                return SpeedChangeDesign(shape, dv / (g * shape.duration), 0.0)
         shape, peak = _short_jerk(dv, self.lam_shape, g, pk, self.channels)
         return SpeedChangeDesign(shape, peak, 0.0)
+
+    def duration_at(self, dv: float) -> float:
+        """:meth:`duration` at one ``|dv|`` (plain floats; the same value as the array form,
+        for the root finders of the cruise choice)."""
+        dv = abs(dv)
+        if dv == 0.0:
+            return 0.0
+        if dv >= self.dv_full:
+            return dv / (self.gravity * self.peak_max) + self.full.duration
+        if self.law == "harmonic" or not self._terms:
+            return 2.0 * self.full.duration
+        dvs, ts, _ = self._lists()
+        return _interp(dv, dvs, ts)
+
+    def _lists(self) -> tuple[list[float], list[float], list[float]]:
+        if self._curve_lists is None:
+            short_curves([self])
+        assert self._curve_lists is not None
+        return self._curve_lists
+
+    @property
+    def needs_curve(self) -> bool:
+        """Whether the short-change curve (see :func:`short_curves`) is still to be made."""
+        return self._curve is None and self.law == "jerk_limited" and bool(self._terms)
 
     def duration(self, dv: np.ndarray) -> np.ndarray:
         """Speed-change duration [s] for ``|dv|`` (vectorized; 0 for ``dv == 0``).
@@ -654,40 +898,98 @@ class SpeedChangeDesigner:
         """
         dv = np.abs(np.asarray(dv, dtype=float))
         long_t = dv / (self.gravity * self.peak_max) + self.full.duration
-        if self.law == "harmonic" or not _rate_terms(self.channels):
+        if self.law == "harmonic" or not self._terms:
             short_t = np.full_like(dv, 2.0 * self.full.duration)
         else:
             if self._curve is None:
-                self._curve = self._short_curve()
+                short_curves([self])
+            assert self._curve is not None
             short_t = np.interp(dv, *self._curve)
         out = np.where(dv >= self.dv_full, long_t, short_t)
         return np.where(dv == 0.0, 0.0, out)
 
-    def _short_curve(self) -> tuple[np.ndarray, np.ndarray]:
-        terms = _rate_terms(self.channels)
-        t_full = self.full.t11
-        lo = _T11_OPT_FRACTION * math.sqrt(self.lam_shape)
-        t11 = lo + (max(t_full, lo * 1.0001) - lo) * np.linspace(0.0, 1.0, 96) ** 1.5
-        lam = self.lam_shape
-        t12 = np.maximum(0.0, (-15.0 * t11 + np.sqrt(93.0 * t11 * t11 + 72.0 * lam)) / 6.0)
-        h = t11**3 + 1.5 * t11 * t11 * t12 + 0.5 * t11 * t12 * t12
-        jerk = 0.5 / h
-        a2 = 0.5 * t11 * t11
-        p = t11 * t12
-        worst = np.zeros_like(t11)
-        for cr, lam_k, _ in terms:
-            rho = np.maximum.reduce(
-                [lam_k + a2, a2 + p, np.abs(a2 + p - lam_k), np.abs(2.0 * a2 + p - lam_k)]
-            )
-            worst = np.maximum(worst, cr * jerk * rho)
-        with np.errstate(divide="ignore"):
-            peak = np.minimum(np.where(worst > 0.0, 1.0 / worst, np.inf), self.peak_max)
-        t_r = 2.0 * (2.0 * t11 + t12)
-        dvs = self.gravity * peak * t_r
-        dvs = np.concatenate([[0.0], dvs, [self.dv_full]])
-        ts = np.concatenate([[2.0 * t_r[0]], 2.0 * t_r, [2.0 * self.full.duration]])
-        keep = np.concatenate([[True], np.diff(dvs) > 0.0])
-        return dvs[keep], ts[keep]
+
+def short_curves(designers: list[SpeedChangeDesigner]) -> None:
+    """Make the short-change curves of jerk-limited designers with rate limits: the speed
+    change and duration of the rate-active rise sampled in t11 (96 samples from the fastest
+    shape to the full-peak one), which :meth:`SpeedChangeDesigner.duration` interpolates.
+
+    Several designers with the same number of rate terms share one pass over ``(designers,
+    samples)`` arrays (the same arithmetic per element as one at a time); the planner makes
+    both axes' curves at once.
+    """
+    groups: dict[int, list[SpeedChangeDesigner]] = {}
+    for d in designers:
+        groups.setdefault(len(d._terms), []).append(d)
+    for group in groups.values():
+        _curves(group)
+
+
+def _curves(designers: list[SpeedChangeDesigner]) -> None:
+    lo_f = [_T11_OPT_FRACTION * math.sqrt(d.lam_shape) for d in designers]
+    t_full_f = [d.full.t11 for d in designers]
+    col = np.array(
+        [
+            lo_f,
+            [max(tf, lo * 1.0001) for tf, lo in zip(t_full_f, lo_f, strict=True)],
+            [d.lam_shape for d in designers],
+            [d.peak_max for d in designers],
+            [d.gravity for d in designers],
+        ]
+    )[:, :, None]  # per designer (rows), broadcast over the samples
+    lo, top, lam, peak_max, gravity = col
+    t11 = lo + (top - lo) * _CURVE_SPACING
+    t12 = np.maximum(0.0, (-15.0 * t11 + np.sqrt(93.0 * t11 * t11 + 72.0 * lam)) / 6.0)
+    h = t11**3 + 1.5 * t11 * t11 * t12 + 0.5 * t11 * t12 * t12
+    jerk = 0.5 / h
+    a2 = 0.5 * t11 * t11
+    p = t11 * t12
+    a2p = a2 + p
+    worst = None
+    terms = np.array([d._terms for d in designers])[:, :, :, None]  # (designers, terms, 3, 1)
+    for k in range(terms.shape[1]):  # as _unit_rate, on the whole curve
+        cr, lam_k = terms[:, k, 0], terms[:, k, 1]
+        rho = np.maximum(
+            np.maximum(lam_k + a2, a2p),
+            np.maximum(np.abs(a2p - lam_k), np.abs(2.0 * a2 + p - lam_k)),
+        )
+        w = cr * jerk * rho
+        worst = w if worst is None else np.maximum(worst, w)
+    assert worst is not None  # the curve is only made with a rate limit
+    peak = np.minimum(1.0 / worst, peak_max)  # worst > 0: c, J, rho > 0
+    t_r = 2.0 * (2.0 * t11 + t12)
+    dv = gravity * peak * t_r
+    for i, d in enumerate(designers):
+        # rows dv, duration, t11; from dv = 0 (the fastest shape) to the full-peak change
+        curve = np.empty((3, t11.shape[1] + 2))
+        curve[:, 0] = 0.0, 2.0 * t_r[i, 0], lo_f[i]
+        curve[:, -1] = d.dv_full, 2.0 * d.full.duration, t_full_f[i]
+        curve[0, 1:-1] = dv[i]
+        curve[1, 1:-1] = 2.0 * t_r[i]
+        curve[2, 1:-1] = t11[i]
+        keep = np.empty(curve.shape[1], dtype=bool)
+        keep[0] = True
+        np.greater(curve[0, 1:], curve[0, :-1], out=keep[1:])
+        curve = curve[:, keep]
+        d._curve_lists = tuple(curve.tolist())  # type: ignore[assignment]
+        d._curve = (curve[0], curve[1])
+
+
+# sample spacing of the short-change curve in t11 (denser near the fastest shape)
+_CURVE_SPACING = np.linspace(0.0, 1.0, 96) ** 1.5
+
+
+def _interp(x: float, xp: list[float], fp: list[float]) -> float:
+    """``np.interp(x, xp, fp)`` for one ``x`` (the same arithmetic, so the same value)."""
+    if x < xp[0]:
+        return fp[0]
+    if x > xp[-1]:
+        return fp[-1]
+    j = bisect.bisect_right(xp, x) - 1
+    if j == len(xp) - 1 or xp[j] == x:
+        return fp[j]
+    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+    return slope * (x - xp[j]) + fp[j]
 
 
 # ----------------------------------------------------------------------------- force

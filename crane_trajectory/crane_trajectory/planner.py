@@ -62,6 +62,7 @@ lasts one half period :math:`\tau` longer (ZVD: :math:`2\tau`) but also covers
 
 from __future__ import annotations
 
+import bisect
 import dataclasses
 import enum
 import functools
@@ -79,6 +80,7 @@ from crane_trajectory.laws import (
     SpeedChangeDesigner,
     acceleration_channel,
     force_channel,
+    short_curves,
     sway_free_bound,
 )
 from crane_trajectory.profiles import HoistProfile, choose_cruise, plan_hoist, stretch_cruise
@@ -385,13 +387,19 @@ class SpeedChange:
     v_before: float  # [m/s]
     v_after: float  # [m/s]
 
+    def __post_init__(self) -> None:
+        # derived once: the planner's sweeps ask for them many times
+        duration = self.design.duration + self.taps[-1][1]
+        object.__setattr__(self, "_duration", duration)
+        object.__setattr__(self, "_end", self.start + duration)
+
     @property
     def duration(self) -> float:
-        return self.design.duration + self.taps[-1][1]
+        return self._duration  # type: ignore[attr-defined]
 
     @property
     def end(self) -> float:
-        return self.start + self.duration
+        return self._end  # type: ignore[attr-defined]
 
     def phi(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Lag angle [rad] and its first three derivatives at times ``t``."""
@@ -408,10 +416,14 @@ class SpeedChange:
 
     def breaks(self) -> np.ndarray:
         """Absolute times where the law changes piece."""
-        unit = self.design.breaks()
+        return np.array(self.break_list())
+
+    def break_list(self) -> list[float]:
+        """:meth:`breaks` as a plain list."""
+        unit = self.design.break_list()
         if len(self.taps) == 1:
-            return self.start + unit
-        return np.concatenate([self.start + d + unit for _, d in self.taps])
+            return [self.start + x for x in unit]
+        return [self.start + d + x for _, d in self.taps for x in unit]
 
 
 def _taps(kind: str, rope: float, gravity: float) -> tuple[tuple[float, float], ...]:
@@ -857,6 +869,8 @@ class _Axis:
         des = self.designer
         assert des is not None
         extra = self._tap_delay()
+        if extra == 0.0:  # designer durations are already 0 at dv == 0
+            return des.duration
 
         def dur(dv: np.ndarray) -> np.ndarray:
             d = des.duration(dv)
@@ -864,9 +878,20 @@ class _Axis:
 
         return dur
 
+    def duration_at(self, dv: float) -> float:
+        """:meth:`duration_fn` at one ``|dv|`` (plain floats, the same value)."""
+        if dv == 0.0:
+            return 0.0
+        assert self.designer is not None
+        return self.designer.duration_at(dv) + self._tap_delay()
+
     def _tap_delay(self) -> float:
-        taps = _taps(self.inp.robust, self.rope_hi, self.inp.crane.gravity)
-        return taps[-1][1]
+        return self._last_tap
+
+    @functools.cached_property
+    def _last_tap(self) -> float:
+        """Delay of the last robust tap at the longest rope (fixed for the plan)."""
+        return _taps(self.inp.robust, self.rope_hi, self.inp.crane.gravity)[-1][1]
 
     def choose(self) -> float:
         """Pick the cruise speed; returns the planned duration (linear model)."""
@@ -874,12 +899,15 @@ class _Axis:
             self.vel, self.cruise = 0.0, 0.0
             return 0.0
         v0 = self.start.velocity
-        dur = self.duration_fn()
         if self.target is None:
             self.vel, self.cruise, self.cruise_mode = 0.0, 0.0, False
-            return float(dur(np.array([abs(v0)]))[0])
+            return self.duration_at(abs(v0))
         vel, tc, total = choose_cruise(
-            v0, self.target - self.start.position, self.limits.max_velocity, dur
+            v0,
+            self.target - self.start.position,
+            self.limits.max_velocity,
+            self.duration_fn(),
+            dur1=self.duration_at,
         )
         self.vel, self.cruise = vel, tc
         self.cruise_mode = tc > 1e-9
@@ -895,6 +923,7 @@ class _Axis:
             self.vel,
             self.duration_fn(),
             total,
+            dur1=self.duration_at,
         )
         self.vel, self.cruise = vel, tc
         self.cruise_mode = tc > 1e-9
@@ -909,10 +938,7 @@ class _Axis:
             return
         g = self.inp.crane.gravity
         t_first = 0.0
-        t_second = (
-            float(self.duration_fn()(np.array([abs(self.vel - self.start.velocity)]))[0])
-            + self.cruise
-        )
+        t_second = self.duration_at(abs(self.vel - self.start.velocity)) + self.cruise
         for k, t0 in enumerate((t_first, t_second)):
             rope = float(hoist.evaluate(np.array([t0]))[0][0])
             self.taps[k] = _taps(self.inp.robust, rope, g)
@@ -943,6 +969,42 @@ class _Axis:
     @property
     def end_time(self) -> float:
         return self.changes[-1].end if self.changes else 0.0
+
+    @functools.cached_property
+    def rest_motion(self) -> exact.PiecewiseMotion:
+        """The motion of this axis when it does not move (made once a plan)."""
+        return exact.PiecewiseMotion.constant(self.start.position)
+
+    def angle_layers(self) -> list[tuple[list[float], ...]] | None:
+        """The Cardan angle :math:`-\\varphi` of this axis as tables of cubics in absolute
+        time, one per robust tap (the layers of successive changes never overlap), for
+        :func:`_cubic_taylor`; ``None`` if a change is not piecewise cubic (harmonic law).
+
+        Each layer is the columns ``(start, gain, r, r', r'', jerk)``: from ``start`` on,
+        ``gain`` times the unit profile that has the values ``r, r', r''`` there; the
+        first entry (from 0) and the one after each change are at rest.
+        """
+        layers: list[tuple[list[float], ...]] = []
+        for ch in self.changes:
+            pieces = ch.design.cubic_pieces
+            if pieces is None:
+                return None
+            p_start, p_jerk, p_r0, p_r1, p_r2 = pieces
+            amp = -ch.sign * ch.design.peak  # Cardan alpha = -phi
+            end = ch.design.duration
+            for i, (w, d) in enumerate(ch.taps):
+                if i == len(layers):
+                    layers.append(([0.0], [0.0], [0.0], [0.0], [0.0], [0.0]))
+                st, gain, r0, r1, r2, jerk = layers[i]
+                t0 = ch.start + d
+                st += [t0 + x for x in p_start]
+                st.append(t0 + end)
+                gain += [amp * w] * len(p_start)
+                gain.append(0.0)
+                for col, val in ((r0, p_r0), (r1, p_r1), (r2, p_r2), (jerk, p_jerk)):
+                    col += val
+                    col.append(0.0)
+        return layers
 
     # -- exact corrections -------------------------------------------------------------
 
@@ -994,13 +1056,12 @@ class _Axis:
                 return err
             self.cruise, self.cruise_mode = 0.0, False
         # no cruise: move the peak speed; slope of f(V) from the linear model
-        dur = self.duration_fn()
+        dur1 = self.duration_at
         v0, d = self.start.velocity, 1e-6 * max(1.0, abs(self.vel))
-        vv = np.array([self.vel - d, self.vel + d])
-        t1 = dur(np.abs(vv - v0))
-        t2 = dur(np.abs(vv))
-        f = t1 * (v0 + vv) / 2 + t2 * vv / 2
-        slope = float(f[1] - f[0]) / (2 * d)
+        f = []
+        for vv in (self.vel - d, self.vel + d):
+            f.append(dur1(abs(vv - v0)) * (v0 + vv) / 2 + dur1(abs(vv)) * vv / 2)
+        slope = (f[1] - f[0]) / (2 * d)
         if slope != 0.0 and math.isfinite(slope):
             self.vel += e / slope
         vmax = self.limits.max_velocity
@@ -1142,11 +1203,16 @@ class Planner:
         }
         notes: dict[str, Any] = {"verification_rounds": 0}
         total_iter = 0
+        rope_nodes = _RopeNodes(hoist)
         for _round in range(6):
             notes["verification_rounds"] = _round + 1
             for ax in axes.values():
                 if ax.moving:
                     ax.setup()
+            # the duration curves of both axes in one pass (choose() needs them)
+            curves = [ax.designer for ax in axes.values() if ax.moving and ax.designer]
+            if len(curves) > 1:
+                short_curves([d for d in curves if d.needs_curve])
             totals = {n: ax.choose() for n, ax in axes.items()}
             if inp.synchronize:
                 moving = [n for n, ax in axes.items() if ax.moving and ax.target is not None]
@@ -1158,9 +1224,9 @@ class Planner:
             for ax in axes.values():
                 if ax.moving:
                     ax.set_taps(hoist)
-            motions, iters = self._exact_loop(axes, hoist, inp)
+            motions, iters = self._exact_loop(axes, rope_nodes, inp)
             total_iter += iters
-            ok = self._verify(axes, hoist, motions, inp)
+            ok = self._verify(axes, motions, inp)
             if ok:
                 break
         else:
@@ -1170,11 +1236,12 @@ class Planner:
             )
         plans = {}
         for n, ax in axes.items():
-            if ax.changes:
-                x_end = float(motions[n].evaluate(np.array([ax.end_time]))[0][0])
+            if ax.target is not None:
+                end_pos = ax.target
+            elif ax.changes:  # a stop: wherever the motion ends
+                end_pos = motions[n].position(ax.end_time)
             else:
-                x_end = ax.start.position
-            end_pos = ax.target if ax.target is not None else x_end
+                end_pos = ax.start.position
             plans[n] = AxisPlan(
                 n, ax.start, ax.target, ax.changes, ax.end_time, end_pos, ax.m1, ax.limits
             )
@@ -1193,82 +1260,135 @@ class Planner:
 
     @staticmethod
     def _span(motion: exact.PiecewiseMotion, t_end: float) -> tuple[float, float]:
-        """Extremes of the position: the knots, and where the speed changes sign."""
-        xs = [motion.x_knots]
+        """Extremes of the position: the knots, and where the speed changes sign.
+
+        A speed within 1e-12 m/s of zero at a knot (an axis come to rest, to rounding) is
+        no sign change: the position cannot pass the knot by more than ~1e-12 m there.
+        """
+        lo, hi = float(motion.x_knots.min()), float(motion.x_knots.max())
         vk = motion.v_knots
-        for i in np.nonzero(vk[:-1] * vk[1:] < 0.0)[0]:
-            xs.append(motion.evaluate(np.linspace(motion.breaks[i], motion.breaks[i + 1], 33))[0])
-        x = np.concatenate(xs)
-        return float(x.min()), float(x.max())
+        flips = (vk[:-1] * vk[1:] < 0.0) & (np.minimum(np.abs(vk[:-1]), np.abs(vk[1:])) > 1e-12)
+        for i in np.nonzero(flips)[0].tolist():
+            x = motion.piece_positions(i, 33)
+            lo, hi = min(lo, float(x.min())), max(hi, float(x.max()))
+        return lo, hi
 
     @staticmethod
-    def _breaks(axes: dict[str, _Axis], hoist: HoistProfile) -> np.ndarray:
-        parts = [np.zeros(1)]
-        if len(hoist.starts):
-            parts.append(hoist.breaks())
+    def _breaks(axes: dict[str, _Axis], rope_breaks: list[float]) -> np.ndarray:
+        """Sorted piece boundaries of every law and the hoist (closer than 1 ns: merged)."""
+        pts = [0.0, *rope_breaks]
         for ax in axes.values():
             for ch in ax.changes:
-                parts.append(ch.breaks())
-        b = np.sort(np.concatenate(parts))
-        if len(b) < 2 or b[-1] <= 1e-9:
+                pts += ch.break_list()
+        pts.sort()
+        if len(pts) < 2 or pts[-1] <= 1e-9:
             return np.array([0.0, 1.0])
+        b = np.array(pts)
         keep = np.empty(len(b), dtype=bool)
         keep[0] = True
-        np.greater(np.diff(b), 1e-9, out=keep[1:])
+        np.greater(b[1:] - b[:-1], 1e-9, out=keep[1:])
         return b[keep]
 
     def _evaluate_nodes(
-        self, axes: dict[str, _Axis], hoist: HoistProfile, t: np.ndarray, inp: MoveInput
-    ) -> dict[str, np.ndarray]:
-        """Angles, rope and exact accelerations at the (sorted) node times ``t``."""
-        phis = {}
-        for n, ax in axes.items():
-            acc = [np.zeros_like(t) for _ in range(3)]
-            for ch in ax.changes:
-                i0, i1 = np.searchsorted(t, (ch.start, ch.end))
-                if i1 <= i0:
-                    continue
-                p = ch.phi(t[i0:i1])
-                for k in range(3):
-                    acc[k][i0:i1] += p[k]
-            phis[n] = acc
-        if len(hoist.starts):
-            rope, rope_rate, rope_acc, _ = hoist.evaluate(t)
-        else:
-            rope = np.full_like(t, hoist.final_length)
-            rope_rate = rope_acc = np.zeros_like(t)
-        a = [-v for v in phis["trolley"]]
-        b = [-v for v in phis["gantry"]]
+        self,
+        axes: dict[str, _Axis],
+        rope_nodes: _RopeNodes,
+        b: np.ndarray,
+        mid: np.ndarray,
+        half: np.ndarray,
+        inp: MoveInput,
+    ) -> dict[str, Any]:
+        """Angles, rope and exact accelerations at the nodes of the pieces between the
+        breaks ``b`` (``(pieces, nodes)`` arrays).
+
+        An axis at rest has the angles ``(0.0, 0.0, 0.0)`` and acceleration ``0.0`` (plain
+        floats); a still rope has a float length and zero rate and acceleration.
+        """
+        n = self.nodes
+        ang: dict[str, Any] = {}
+        # every piecewise cubic (rope, angle layers) is evaluated in one pass
+        cubic: list[tuple[str, int]] = []  # (name, number of layers)
+        layers: list[tuple[list[float], ...]] = []
+        if rope_nodes.moving:
+            cubic.append(("rope", 1))
+            layers.append(rope_nodes.layer)
+        for name, ax in axes.items():
+            if not ax.changes:
+                ang[name] = (0.0, 0.0, 0.0)
+                continue
+            got = ax.angle_layers()
+            if got is None:  # not piecewise cubic (harmonic law)
+                ang[name] = self._angle_nodes(ax, b)
+            else:
+                cubic.append((name, len(got)))
+                layers += got
+        if layers:
+            per_layer = _cubic_taylor(layers, mid)
+            taylor = []
+            first = 0
+            for _, size in cubic:
+                part = per_layer[:, first]
+                for i in range(first + 1, first + size):  # robust taps: sum the layers
+                    part = part + per_layer[:, i]
+                taylor.append(part)
+                first += size
+            for (name, _), (x, v, acc) in zip(
+                cubic, exact.cubic_nodes(taylor, half, n), strict=True
+            ):
+                ang[name] = (x, v, acc)
+        rope, rope_rate, rope_acc = ang.pop("rope", (rope_nodes.length, 0.0, 0.0))
+        a, bb = ang["trolley"], ang["gantry"]
         g = inp.crane.gravity
-        if not axes["gantry"].changes:  # one sway plane: the planar inverse, cheaper
-            xa = -(g * np.sin(a[0]) + 2.0 * rope_rate * a[1] + rope * a[2]) / np.cos(a[0])
-            ya = np.zeros_like(t)
-        elif not axes["trolley"].changes:
-            xa = np.zeros_like(t)
-            ya = -(g * np.sin(b[0]) + 2.0 * rope_rate * b[1] + rope * b[2]) / np.cos(b[0])
-        else:
-            xa, ya = exact.suspension_accelerations(
-                a[0], a[1], a[2], b[0], b[1], b[2], rope, rope_rate, g
-            )
-        return {
-            "trolley": xa,
-            "gantry": ya,
+        out: dict[str, Any] = {
             "alpha": a,
-            "beta": b,
+            "beta": bb,
             "rope": rope,
             "rope_rate": rope_rate,
             "rope_acc": rope_acc,
+            "trolley": 0.0,
+            "gantry": 0.0,
         }
+        moving = [name for name in ("trolley", "gantry") if axes[name].changes]
+        if len(moving) == 2:
+            trig = (np.sin(a[0]), np.cos(a[0]), np.sin(bb[0]), np.cos(bb[0]))
+            out["trolley"], out["gantry"] = exact.suspension_accelerations(
+                a[0], a[1], a[2], bb[0], bb[1], bb[2], rope, rope_rate, g, trig=trig
+            )
+            out["trig"] = trig
+        elif moving:  # one sway plane: the planar inverse, cheaper
+            p = a if moving[0] == "trolley" else bb
+            s, c = np.sin(p[0]), np.cos(p[0])
+            if rope_nodes.moving:
+                acc = -(g * s + 2.0 * rope_rate * p[1] + rope * p[2]) / c
+            else:  # the rope-rate term is exactly zero
+                acc = -(g * s + rope * p[2]) / c
+            out[moving[0]] = acc
+            out["planar"] = (s, c)
+        return out
+
+    def _angle_nodes(self, ax: _Axis, b: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Cardan angle and derivatives at the nodes, change by change (any law)."""
+        tn = exact.node_times(b, self.nodes)
+        t = tn.ravel()
+        acc = [np.zeros_like(t) for _ in range(3)]
+        for ch in ax.changes:
+            i0, i1 = np.searchsorted(t, (ch.start, ch.end))
+            if i1 <= i0:
+                continue
+            p = ch.phi(t[i0:i1])
+            for k in range(3):
+                acc[k][i0:i1] -= p[k]  # Cardan angle = -phi
+        return tuple(v.reshape(tn.shape) for v in acc)
 
     def _exact_loop(
-        self, axes: dict[str, _Axis], hoist: HoistProfile, inp: MoveInput
+        self, axes: dict[str, _Axis], rope_nodes: _RopeNodes, inp: MoveInput
     ) -> tuple[dict[str, exact.PiecewiseMotion], int]:
         motions: dict[str, exact.PiecewiseMotion] = {}
         it = 0
         for it in range(1, self.max_iterations + 1):
             for ax in axes.values():
                 ax.assemble()
-            motions = self._build(axes, hoist, inp)
+            motions = self._build(axes, rope_nodes, inp)
             err = max(ax.correct(motions[n], self.tolerance) for n, ax in axes.items())
             if err < self.tolerance:
                 return motions, it
@@ -1278,125 +1398,275 @@ class Planner:
         )
 
     def _build(
-        self, axes: dict[str, _Axis], hoist: HoistProfile, inp: MoveInput
+        self, axes: dict[str, _Axis], rope_nodes: _RopeNodes, inp: MoveInput
     ) -> dict[str, exact.PiecewiseMotion]:
-        b = self._breaks(axes, hoist)
-        tn = exact.node_times(b, self.nodes)
-        vals = self._evaluate_nodes(axes, hoist, tn.ravel(), inp)
-        out = {}
-        for n, ax in axes.items():
-            if not ax.changes:
-                out[n] = exact.PiecewiseMotion.constant(ax.start.position)
-                continue
-            acc = vals[n].reshape(tn.shape)
-            coef = exact.fit_pieces(acc, self.nodes)
-            xc, xk, vk = exact.integrate_pieces(b, coef, ax.start.position, ax.start.velocity)
-            out[n] = exact.PiecewiseMotion(b, xc, xk, vk)
-        self._last = (b, tn, vals)
-        return out
+        b = self._breaks(axes, rope_nodes.breaks)
+        # the pieces' midpoints and half lengths, shared by the node evaluation, the
+        # integration and the motions
+        mid = 0.5 * (b[1:] + b[:-1])
+        half = 0.5 * (b[1:] - b[:-1])
+        vals = self._evaluate_nodes(axes, rope_nodes, b, mid, half, inp)
+        vals["mid"], vals["half"] = mid, half
+        out = {n: ax.rest_motion for n, ax in axes.items() if not ax.changes}
+        moving = [n for n, ax in axes.items() if ax.changes]
+        if moving:
+            got = exact.PiecewiseMotion.from_nodes(
+                b,
+                [vals[n] for n in moving],
+                [(axes[n].start.position, axes[n].start.velocity) for n in moving],
+                half,
+                mid,
+            )
+            out.update(zip(moving, got, strict=True))
+        self._last = vals
+        return {n: out[n] for n in axes}
+
+    def _forces(self, axes: dict[str, _Axis], vals: dict[str, Any], inp: MoveInput) -> dict:
+        """Exact drive forces at the nodes of the last sweep, per moving axis."""
+        cr = inp.crane
+        m = cr.payload_mass
+        a, bb = vals["alpha"], vals["beta"]
+        rope, rope_rate, rope_acc = vals["rope"], vals["rope_rate"], vals["rope_acc"]
+        if not (axes["trolley"].changes or axes["gantry"].changes):
+            return {}
+        if "planar" not in vals:
+            fx, fy = exact.drive_forces(
+                a[0],
+                a[1],
+                a[2],
+                bb[0],
+                bb[1],
+                bb[2],
+                rope,
+                rope_rate,
+                rope_acc,
+                vals["trolley"],
+                vals["gantry"],
+                cr.trolley_mass,
+                cr.gantry_mass,
+                m,
+                trig=vals["trig"],
+            )
+            return {"trolley": fx, "gantry": fy}
+        # one sway plane: exact.drive_forces with the other angle zero, its zero terms
+        # dropped (the same arithmetic otherwise)
+        s, c = vals["planar"]
+        if axes["trolley"].changes:
+            ad = a[1]
+            load = rope * (c * a[2] - s * ad**2)
+            if not isinstance(rope_rate, float):
+                load = rope_acc * s + 2.0 * rope_rate * (c * ad) + load
+            return {"trolley": (cr.trolley_mass + m) * vals["trolley"] + m * load}
+        bd = bb[1]
+        load = rope * (c * bb[2] - s * bd**2)
+        if not isinstance(rope_rate, float):
+            load = rope_acc * s + 2.0 * rope_rate * c * bd + load
+        return {"gantry": (cr.trolley_mass + cr.gantry_mass + m) * vals["gantry"] + m * load}
 
     def _verify(
         self,
         axes: dict[str, _Axis],
-        hoist: HoistProfile,
         motions: dict[str, exact.PiecewiseMotion],
         inp: MoveInput,
     ) -> bool:
-        """Check the exact forces and accelerations; tighten margins on a violation."""
-        b, tn, vals = self._last
-        cr = inp.crane
-        a, bb = vals["alpha"], vals["beta"]
-        fx, fy = exact.drive_forces(
-            a[0],
-            a[1],
-            a[2],
-            bb[0],
-            bb[1],
-            bb[2],
-            vals["rope"],
-            vals["rope_rate"],
-            vals["rope_acc"],
-            vals["trolley"],
-            vals["gantry"],
-            cr.trolley_mass,
-            cr.gantry_mass,
-            cr.payload_mass,
-        )
+        """Check the exact forces and accelerations; tighten margins on a violation.
+
+        The fitted polynomials are sampled at 17 points per piece; every check is a max or
+        min over the pieces of one change (or of its hold, or its transitions), so the
+        per-piece extremes are taken once (for both axes together) and each change reduces
+        contiguous runs of them.
+        """
+        vals = self._last
+        forces = self._forces(axes, vals, inp)
+        if not forces:
+            return True
+        names = list(forces)
         n = self.nodes
-        s_eval = np.linspace(-1.0, 1.0, 17)
-        vander = np.vander(s_eval, n, increasing=True)  # (25, n)
-        dvander = np.zeros_like(vander)
-        dvander[:, 1:] = vander[:, :-1] * np.arange(1, n)[None, :]
-        half = 0.5 * np.diff(b)
-        mid = 0.5 * (b[1:] + b[:-1])
+        value, slope = _sample_basis(n)
+        half = vals["half"]
+        mid = vals["mid"].tolist()
+        jerk_law = inp.law == "jerk_limited"
+        f_hi, f_lo, f_rate = _piece_extremes(
+            [forces[k] for k in names], value, slope, half, True, jerk_law
+        )
+        # the acceleration (and jerk) limits of the suspension point, where finite
+        acc_ext: dict[str, tuple[list[float], list[float]]] = {}
+        needs = [
+            k
+            for k in names
+            if math.isfinite(axes[k].limits.max_acceleration)
+            or (math.isfinite(axes[k].limits.max_jerk) and jerk_law)
+        ]
+        if needs:
+            a_abs, _, j_abs = _piece_extremes(
+                [vals[k] for k in needs], value, slope, half, False, jerk_law
+            )
+            for i, k in enumerate(needs):
+                acc_ext[k] = (a_abs[i], j_abs[i] if j_abs else [])
         ok = True
-        for name, force in (("trolley", fx), ("gantry", fy)):
+        for ia, name in enumerate(names):
             ax = axes[name]
-            if not ax.changes:
-                continue
             lim = ax.limits
-            coef = exact.fit_pieces(force.reshape(tn.shape), n)
-            f_s = coef @ vander.T  # (pieces, 25)
-            r_s = (coef @ dvander.T) / half[:, None]
-            acc_c = exact.fit_pieces(vals[name].reshape(tn.shape), n)
-            a_s = acc_c @ vander.T
-            j_s = (acc_c @ dvander.T) / half[:, None]
+            mg = ax.margins
+            check_acc = math.isfinite(lim.max_acceleration)
+            check_jerk = math.isfinite(lim.max_jerk) and jerk_law
             for ch in ax.changes:
-                sel = (mid > ch.start) & (mid < ch.end)
-                if not np.any(sel):
+                # pieces with their midpoint inside the change, and inside its hold
+                i0, i1 = bisect.bisect_right(mid, ch.start), bisect.bisect_left(mid, ch.end)
+                if i1 <= i0:
                     continue
-                hold = self._hold_mask(ch, mid[sel])
-                fs = f_s[sel] * ch.sign
-                trans = ~hold
-                mg = ax.margins
-                over = float(fs.max()) / lim.max_force
-                neg = -float(fs.min()) / lim.max_force
-                if neg > 1e-9 or (
-                    np.any(trans) and float(fs[trans].max()) / lim.max_force > 1 + 1e-9
-                ):
+                lo, hi = self._hold_window(ch)
+                h0 = max(bisect.bisect_right(mid, lo), i0)
+                h1 = min(bisect.bisect_left(mid, hi), i1)
+                hold = h1 > h0
+                # sign * force: max and min from the piece extremes (sign is +-1, exact)
+                if ch.sign > 0.0:
+                    top, bot = f_hi[ia], f_lo[ia]
+                    over = max(top[i0:i1])
+                    neg = -min(bot[i0:i1])
+                    trans = top[i0:h0] + top[h1:i1] if hold else top[i0:i1]
+                    trans_over = max(trans) if trans else 0.0
+                    hold_over = max(top[h0:h1]) if hold else 0.0
+                else:
+                    top, bot = f_lo[ia], f_hi[ia]
+                    over = -min(top[i0:i1])
+                    neg = max(bot[i0:i1])
+                    trans = top[i0:h0] + top[h1:i1] if hold else top[i0:i1]
+                    trans_over = -min(trans) if trans else 0.0
+                    hold_over = -min(top[h0:h1]) if hold else 0.0
+                over /= lim.max_force
+                neg /= lim.max_force
+                trans_over /= lim.max_force
+                if neg > 1e-9 or (trans and trans_over > 1 + 1e-9):
                     ok = False
-                    worst = max(
-                        neg, float(fs[trans].max()) / lim.max_force - 1.0 if np.any(trans) else 0.0
-                    )
+                    worst = max(neg, trans_over - 1.0 if trans else 0.0)
                     # inflating lambda by d moves the touch points by about
                     # F_peak d / lambda: scale by this change's own peak force
                     own = max(over, 1e-6)
                     mg.lam_extra += ax.designer.lam_shape * (3.0 * worst / own + 1e-6)
-                if np.any(hold) and float(fs[hold].max()) / lim.max_force > 1 + 1e-9:
+                if hold and hold_over / lim.max_force > 1 + 1e-9:
                     ok = False
                     mg.force_scale *= (1 - 1e-7) / over
-                if inp.law == "jerk_limited":
-                    rate = float(np.abs(r_s[sel]).max()) / lim.max_force_rate
+                if jerk_law:
+                    rate = max(f_rate[ia][i0:i1]) / lim.max_force_rate
                     if rate > 1 + 1e-7:
                         ok = False
                         # overshoot the correction: part of the rate does not scale with it
                         mg.rate_scale /= 1.0 + 1.5 * (rate - 1.0) + 1e-4
-                if math.isfinite(lim.max_acceleration):
-                    acc_r = float(np.abs(a_s[sel]).max()) / lim.max_acceleration
+                if check_acc:
+                    a_abs = acc_ext[name][0]
+                    acc_r = max(a_abs[i0:i1]) / lim.max_acceleration
                     if acc_r > 1 + 1e-9:
                         ok = False
-                        if (
-                            np.any(hold)
-                            and float(np.abs(a_s[sel][hold]).max()) / lim.max_acceleration
-                            > 1 + 1e-9
-                        ):
+                        if hold and max(a_abs[h0:h1]) / lim.max_acceleration > 1 + 1e-9:
                             mg.accel_scale *= (1 - 1e-7) / acc_r
                         else:
                             mg.lam_extra += ax.designer.lam_shape * (3.0 * (acc_r - 1) + 1e-6)
-                if math.isfinite(lim.max_jerk) and inp.law == "jerk_limited":
-                    jr = float(np.abs(j_s[sel]).max()) / lim.max_jerk
+                if check_jerk:
+                    jr = max(acc_ext[name][1][i0:i1]) / lim.max_jerk
                     if jr > 1 + 1e-7:
                         ok = False
                         mg.jerk_scale /= 1.0 + 1.5 * (jr - 1.0) + 1e-4
         return ok
 
     @staticmethod
-    def _hold_mask(ch: SpeedChange, t: np.ndarray) -> np.ndarray:
-        """Times inside the hold of every tap (the angle is constant there)."""
+    def _hold_window(ch: SpeedChange) -> tuple[float, float]:
+        """Open time interval inside the hold of every tap (the angle is constant there)."""
         d = ch.design
         lo = ch.start + ch.taps[-1][1] + d.shape.duration
         hi = ch.start + d.shape.duration + d.hold
-        return (t > lo) & (t < hi)
+        return lo, hi
+
+
+def _cubic_taylor(layers: list[tuple[list[float], ...]], mid: np.ndarray) -> np.ndarray:
+    """Value and first three derivatives at the piece midpoints ``mid`` of every layer of
+    :meth:`_Axis.angle_layers` (and the rope's), all at once: a ``(4, layers, pieces)``
+    array.
+
+    Every piece of the grid lies inside one entry of each layer (the grid has all their
+    starts as breaks), found from its midpoint.
+    """
+    cols = layers[0] if len(layers) == 1 else [sum((ly[c] for ly in layers), []) for c in range(6)]
+    tab = np.array(cols, dtype=float)
+    starts = tab[0]
+    ks = []
+    first = 0
+    for layer in layers:
+        size = len(layer[0])
+        ks.append(np.searchsorted(starts[first + 1 : first + size], mid, side="right") + first)
+        first += size
+    tab[2:] *= tab[1]  # the gains
+    st, _, r0, r1, r2, jerk = tab[:, ks[0] if len(ks) == 1 else np.concatenate(ks)].reshape(
+        6, len(layers), len(mid)
+    )
+    u = mid - st
+    ju = jerk * u
+    out = np.empty((4, len(layers), len(mid)))
+    out[0] = r0 + (r1 + (0.5 * r2 + ju / 6.0) * u) * u
+    out[1] = r1 + (r2 + 0.5 * ju) * u
+    np.add(r2, ju, out=out[2])
+    out[3] = jerk
+    return out
+
+
+def _piece_extremes(
+    node_values: list[np.ndarray],
+    value: np.ndarray,
+    slope: np.ndarray,
+    half: np.ndarray,
+    signed: bool,
+    rate: bool,
+) -> tuple[list[list[float]], list[list[float]], list[list[float]]]:
+    """Per axis and piece, over the 17 samples of :func:`_sample_basis`: the max and min
+    (``signed``; else max |.| and ``[]``), and the max |d/dt| (``rate``; else ``[]``)."""
+    v = np.array(node_values)  # (axes, pieces, nodes)
+    s = v @ value  # (axes, pieces, 17)
+    if signed:
+        hi, lo = s.max(axis=2).tolist(), s.min(axis=2).tolist()
+    else:
+        hi, lo = np.abs(s).max(axis=2).tolist(), []
+    # max |x / h| = max |x| / h (h > 0: the division is monotone, the same value)
+    d = (np.abs(v @ slope).max(axis=2) / half).tolist() if rate else []
+    return hi, lo, d
+
+
+_SAMPLE_BASES: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _sample_basis(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(n, 17)`` matrices from the node values of a piece to its fitted polynomial (and its
+    s-derivative) at 17 points of [-1, 1] (cached)."""
+    got = _SAMPLE_BASES.get(n)
+    if got is None:
+        s_eval = np.linspace(-1.0, 1.0, 17)
+        vander = np.vander(s_eval, n, increasing=True)  # (17, n)
+        dvander = np.zeros_like(vander)
+        dvander[:, 1:] = vander[:, :-1] * np.arange(1, n)[None, :]
+        fit = exact.basis(n).inv_vander_t
+        got = (fit @ vander.T, fit @ dvander.T)
+        _SAMPLE_BASES[n] = got
+    return got
+
+
+class _RopeNodes:
+    """The hoist profile prepared for the node evaluation of the sweeps (built once a plan):
+    its pieces as a table for :func:`_cubic_taylor` (gain 1), with a last entry at rest from
+    the end on."""
+
+    def __init__(self, hoist: HoistProfile) -> None:
+        self.moving = len(hoist.starts) > 0
+        self.length = hoist.final_length
+        self.breaks: list[float] = hoist.breaks().tolist() if self.moving else []
+        self.layer: tuple[list[float], ...] = ()
+        if self.moving:
+            self.layer = (
+                self.breaks,
+                [1.0] * len(self.breaks),
+                hoist.length.tolist() + [hoist.final_length],
+                hoist.rate.tolist() + [0.0],
+                hoist.accel.tolist() + [0.0],
+                hoist.jerk.tolist() + [0.0],
+            )
 
 
 # ----------------------------------------------------------------------------- online

@@ -19,6 +19,7 @@ rope acceleration is continuous and the force term :math:`m\ddot\ell\sin\alpha` 
 from __future__ import annotations
 
 import bisect
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -29,18 +30,52 @@ from scipy.optimize import brentq
 __all__ = ["HoistProfile", "choose_cruise", "plan_hoist", "scurve_duration"]
 
 DurationFn = Callable[[np.ndarray], np.ndarray]
+ScalarDurationFn = Callable[[float], float]
 
 _GRID = 129
 
 
 def _displacement(v0: float, vel: np.ndarray, dur: DurationFn) -> tuple[np.ndarray, np.ndarray]:
-    t1 = dur(np.abs(vel - v0))
     t2 = dur(np.abs(vel))
+    t1 = t2 if v0 == 0.0 else dur(np.abs(vel - v0))  # from rest both changes are |V|
     return t1 * (v0 + vel) / 2 + t2 * vel / 2, t1 + t2
 
 
+def _displacement_at(v0: float, vel: float, dur1: ScalarDurationFn) -> tuple[float, float]:
+    """:func:`_displacement` at one speed (the same arithmetic on plain floats)."""
+    t2 = dur1(abs(vel))
+    t1 = t2 if v0 == 0.0 else dur1(abs(vel - v0))
+    return t1 * (v0 + vel) / 2 + t2 * vel / 2, t1 + t2
+
+
+def _scalar(dur: DurationFn) -> ScalarDurationFn:
+    def dur1(dv: float) -> float:
+        return float(dur(np.array([dv]))[0])
+
+    return dur1
+
+
+@functools.lru_cache(maxsize=64)
+def _speed_grid(v0: float, vmax: float) -> np.ndarray:
+    """Candidate cruise speeds of :func:`choose_cruise` (a pure function of its arguments;
+    cached because a re-plan or the other axis often asks for the same grid)."""
+    # uniform, plus geometric near zero for very short moves (V ~ D / T_min)
+    small = np.geomspace(1e-9 * vmax, vmax / (_GRID // 2), 24)
+    grid = np.linspace(-vmax, vmax, _GRID)
+    extra = [v for v in (v0,) if abs(v) <= vmax and v != 0.0]
+    grid = np.unique(np.concatenate([grid, small, -small, extra]))
+    grid = grid[grid != 0.0]
+    grid.flags.writeable = False
+    return grid
+
+
 def choose_cruise(
-    v0: float, dist: float, vmax: float, dur: DurationFn, tol: float = 1e-12
+    v0: float,
+    dist: float,
+    vmax: float,
+    dur: DurationFn,
+    tol: float = 1e-12,
+    dur1: ScalarDurationFn | None = None,
 ) -> tuple[float, float, float]:
     """Cruise speed ``V`` [m/s], cruise time [s] and total time [s] of the fastest move.
 
@@ -54,42 +89,42 @@ def choose_cruise(
         Speed limit [m/s].
     dur
         Duration [s] of a speed change as a function of ``|dv|`` (vectorized, 0 at 0).
+    dur1
+        The same for one float (optional, faster for the root finding; it must agree with
+        ``dur``).
     """
     if abs(v0) <= tol and abs(dist) <= tol:
         return 0.0, 0.0, 0.0
-    # uniform, plus geometric near zero for very short moves (V ~ D / T_min)
-    small = np.geomspace(1e-9 * vmax, vmax / (_GRID // 2), 24)
-    grid = np.linspace(-vmax, vmax, _GRID)
-    extra = [v for v in (v0,) if abs(v) <= vmax and v != 0.0]
-    grid = np.unique(np.concatenate([grid, small, -small, extra]))
-    grid = grid[grid != 0.0]
+    if dur1 is None:
+        dur1 = _scalar(dur)
+    grid = _speed_grid(float(v0), float(vmax))
     f, tt = _displacement(v0, grid, dur)
     rem = dist - f
     tc = rem / grid
     best = (math.inf, 0.0, 0.0)
     ok = tc >= -tol
-    if np.any(ok):
+    if ok.any():
         tot = tt + np.maximum(tc, 0.0)
-        k = int(np.argmin(np.where(ok, tot, np.inf)))
+        k = int(np.where(ok, tot, np.inf).argmin())
         best = (float(tot[k]), float(grid[k]), max(float(tc[k]), 0.0))
     # stopping right away lands on the target
-    f0, t0 = _displacement(v0, np.array([0.0]), dur)
-    if abs(dist - f0[0]) <= 1e-9 * max(1.0, abs(dist)) and t0[0] < best[0]:
-        best = (float(t0[0]), 0.0, 0.0)
+    f0, t0 = _displacement_at(v0, 0.0, dur1)
+    if abs(dist - f0) <= 1e-9 * max(1.0, abs(dist)) and t0 < best[0]:
+        best = (t0, 0.0, 0.0)
 
     def rem_of(vel: float) -> float:
-        return dist - float(_displacement(v0, np.array([vel]), dur)[0][0])
+        return dist - _displacement_at(v0, vel, dur1)[0]
 
     # no-cruise roots between grid points (skip the jumps of T at dv = 0)
     sgn = np.sign(rem)
-    for i in np.nonzero(sgn[:-1] * sgn[1:] < 0)[0]:
+    for i in (sgn[:-1] * sgn[1:] < 0).nonzero()[0].tolist():
         a, b = float(grid[i]), float(grid[i + 1])
         if (a < v0 < b) or (a < 0.0 < b):
             continue
         root = brentq(rem_of, a, b, xtol=1e-14, rtol=1e-13)
         if abs(rem_of(root)) > 1e-7 * max(1.0, abs(dist)):
             continue
-        total = float(_displacement(v0, np.array([root]), dur)[1][0])
+        total = _displacement_at(v0, root, dur1)[1]
         if total < best[0]:
             best = (total, root, 0.0)
     if not math.isfinite(best[0]):
@@ -98,28 +133,36 @@ def choose_cruise(
 
 
 def stretch_cruise(
-    v0: float, dist: float, vel: float, dur: DurationFn, total: float
+    v0: float,
+    dist: float,
+    vel: float,
+    dur: DurationFn,
+    total: float,
+    dur1: ScalarDurationFn | None = None,
 ) -> tuple[float, float]:
     """Slower cruise speed ``V'`` (same sign as ``vel``) whose move lasts ``total`` [s].
 
-    Returns ``(V', t_cruise)``; used to synchronize the arrival of several axes.
+    Returns ``(V', t_cruise)``; used to synchronize the arrival of several axes. ``dur1``
+    as for :func:`choose_cruise`.
     """
+    if dur1 is None:
+        dur1 = _scalar(dur)
 
     def excess(scale: float) -> float:
         v = vel * scale
-        f, tt = _displacement(v0, np.array([v]), dur)
-        tc = (dist - f[0]) / v
-        return float(tt[0] + tc) - total
+        f, tt = _displacement_at(v0, v, dur1)
+        tc = (dist - f) / v
+        return tt + tc - total
 
     lo, hi = 1e-6, 1.0
     if excess(hi) >= 0.0:
-        return vel, max((dist - float(_displacement(v0, np.array([vel]), dur)[0][0])) / vel, 0.0)
+        return vel, max((dist - _displacement_at(v0, vel, dur1)[0]) / vel, 0.0)
     if excess(lo) < 0.0:
         lo = 1e-9
     scale = brentq(excess, lo, hi, xtol=1e-14, rtol=1e-13)
     v = vel * scale
-    f, _ = _displacement(v0, np.array([v]), dur)
-    return v, max((dist - float(f[0])) / v, 0.0)
+    f, _ = _displacement_at(v0, v, dur1)
+    return v, max((dist - f) / v, 0.0)
 
 
 # ----------------------------------------------------------------------------- hoist
@@ -192,17 +235,41 @@ class HoistProfile:
         """``(l_min, l_max, max |l_dot|, max |l_ddot|)`` over the profile."""
         if len(self.starts) == 0:
             return self.final_length, self.final_length, 0.0, 0.0
-        t = np.concatenate(
-            [
-                node
-                for node in (
-                    np.linspace(s, e, 9)
-                    for s, e in zip(self.starts, self.breaks()[1:], strict=True)
-                )
-            ]
+        fin = self.final_length
+        ls, rs, acs = self.length.tolist(), self.rate.tolist(), self.accel.tolist()
+        if all(a * b >= 0.0 for a, b in zip(rs, rs[1:] + [0.0], strict=True)) and all(
+            a * b >= 0.0 for a, b in zip(acs, acs[1:] + [0.0], strict=True)
+        ):
+            # No piece reverses the acceleration (linear on a piece) or the rate (then
+            # monotone): every sample is monotone on its piece, so the extremes are piece
+            # boundaries, the start values and the rest after the end (the profiles of
+            # plan_hoist; the samples below agree to rounding).
+            return (
+                min(min(ls), fin),
+                max(max(ls), fin),
+                max(abs(v) for v in rs),
+                max(abs(a) for a in acs),
+            )
+        # Sampled at np.linspace(start, end, 9) of every piece, as :meth:`evaluate` gives
+        # them: the first sample of a piece is its start values (u = 0), the last one the
+        # next piece's start values or, after the last piece, the rest; the 7 interior ones
+        # lie on the piece itself (the same arithmetic as evaluate, without the lookups).
+        s0 = self.starts[:, None]
+        step = (self.breaks()[1:] - self.starts) / 8
+        u = (_INTERIOR * step[:, None] + s0) - s0
+        x0, v0, a0, j = (c[:, None] for c in (self.length, self.rate, self.accel, self.jerk))
+        x = x0 + v0 * u + a0 * u * u / 2 + j * u**3 / 6
+        v = v0 + a0 * u + j * u * u / 2
+        a = a0 + j * u
+        return (
+            min(float(x.min()), float(self.length.min()), fin),
+            max(float(x.max()), float(self.length.max()), fin),
+            max(float(np.abs(v).max()), float(np.abs(self.rate).max())),
+            max(float(np.abs(a).max()), float(np.abs(self.accel).max())),
         )
-        x, v, a, _ = self.evaluate(t)
-        return float(x.min()), float(x.max()), float(np.abs(v).max()), float(np.abs(a).max())
+
+
+_INTERIOR = np.arange(1.0, 8.0)  # interior samples of np.linspace(s, e, 9), in steps
 
 
 def _scurve_pieces(v_a: float, v_b: float, accel: float, jerk: float) -> list[tuple[float, float]]:
@@ -235,11 +302,17 @@ def plan_hoist(
     def dur(dv: np.ndarray) -> np.ndarray:
         return scurve_duration(dv, max_accel, max_jerk)
 
+    def dur1(dv: float) -> float:  # scurve_duration at one value
+        dv = abs(dv)
+        if dv >= max_accel * max_accel / max_jerk:
+            return dv / max_accel + max_accel / max_jerk
+        return 2.0 * math.sqrt(dv / max_jerk)
+
     if target is None:
         vel, tc = 0.0, 0.0
         pieces = _scurve_pieces(rate0, 0.0, max_accel, max_jerk)
     else:
-        vel, tc, _ = choose_cruise(rate0, target - l0, max_rate, dur)
+        vel, tc, _ = choose_cruise(rate0, target - l0, max_rate, dur, dur1=dur1)
         pieces = _scurve_pieces(rate0, vel, max_accel, max_jerk)
         if tc > 0.0:
             pieces.append((tc, 0.0))
