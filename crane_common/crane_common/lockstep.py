@@ -55,9 +55,22 @@ class StepBarrier:
     lost_after:
         Timed-out steps in a row, each missing the same input, after which that input is lost
         and no longer waited for.
+    warmup_steps:
+        Until this many steps are done, a step waits ``WARMUP_FACTOR`` times longer: the
+        nodes take their first steps slowly (lazy imports, the first plan, DDS matching
+        under load), and a timeout there would only make a lockstep run differ from the
+        last one. Still bounded, so a stage that dies that early is timed out too.
     """
 
-    def __init__(self, required: Iterable[str], timeout_s: float, lost_after: int = 3) -> None:
+    WARMUP_FACTOR = 30.0
+
+    def __init__(
+        self,
+        required: Iterable[str],
+        timeout_s: float,
+        lost_after: int = 3,
+        warmup_steps: int = 10,
+    ) -> None:
         self.required = frozenset(required)
         if not self.required:
             raise ValueError("a step barrier needs at least one required input")
@@ -67,6 +80,7 @@ class StepBarrier:
             raise ValueError(f"lost_after must be >= 1, got {lost_after}")
         self.timeout_s = timeout_s
         self.lost_after = lost_after
+        self.warmup_steps = warmup_steps
         self.latest: dict[str, Any] = {}
         self.lost: set[str] = set()  # required inputs currently not waited for
         self.counters = BarrierCounters()
@@ -123,9 +137,12 @@ class StepBarrier:
         A step whose missing input has never been seen at all cannot be answered (there is
         no value to hold): it is dropped and counted as skipped.
         """
-        steps = []
+        steps: list[Step] = []
+        limit = self.timeout_s
+        if self.counters.completed < self.warmup_steps:
+            limit *= self.WARMUP_FACTOR
         for stamp in sorted(self._pending):
-            if now_s - self._started[stamp] < self.timeout_s:
+            if now_s - self._started[stamp] < limit:
                 continue
             if not self.required <= self.latest.keys():
                 self.counters.skipped += 1

@@ -4,7 +4,7 @@ from crane_common.lockstep import StepBarrier
 
 
 def test_step_completes_only_when_every_required_input_has_its_stamp():
-    barrier = StepBarrier({"state", "joystick"}, timeout_s=1.0)
+    barrier = StepBarrier({"state", "joystick"}, timeout_s=1.0, warmup_steps=0)
     assert barrier.offer("state", 10, "s10", now_s=0.0) == []
     assert barrier.offer("joystick", 9, "j9", now_s=0.0) == []  # older stamp: other step
     [step] = barrier.offer("joystick", 10, "j10", now_s=0.0)
@@ -15,7 +15,7 @@ def test_step_completes_only_when_every_required_input_has_its_stamp():
 
 
 def test_missing_input_times_out_with_latest_value_and_is_counted():
-    barrier = StepBarrier({"state", "joystick"}, timeout_s=0.5)
+    barrier = StepBarrier({"state", "joystick"}, timeout_s=0.5, warmup_steps=0)
     barrier.offer("joystick", 1, "j1", now_s=0.0)
     barrier.offer("state", 1, "s1", now_s=0.0)
     barrier.offer("state", 2, "s2", now_s=1.0)
@@ -27,7 +27,7 @@ def test_missing_input_times_out_with_latest_value_and_is_counted():
 
 
 def test_late_input_is_dropped_and_counted():
-    barrier = StepBarrier({"force"}, timeout_s=1.0)
+    barrier = StepBarrier({"force"}, timeout_s=1.0, warmup_steps=0)
     assert len(barrier.offer("force", 5, "f5", now_s=0.0)) == 1
     assert barrier.offer("force", 5, "again", now_s=0.0) == []
     assert barrier.offer("force", 3, "old", now_s=0.0) == []
@@ -35,7 +35,7 @@ def test_late_input_is_dropped_and_counted():
 
 
 def test_optional_inputs_only_update_latest():
-    barrier = StepBarrier({"state"}, timeout_s=1.0)
+    barrier = StepBarrier({"state"}, timeout_s=1.0, warmup_steps=0)
     assert barrier.offer("joystick", 99, "j", now_s=0.0) == []
     [step] = barrier.offer("state", 1, "s", now_s=0.0)
     assert step.inputs == {"state": "s", "joystick": "j"}
@@ -48,14 +48,14 @@ def test_invalid_barrier_is_refused(required, timeout):
 
 
 def test_a_step_missing_an_input_never_seen_is_dropped_not_answered():
-    barrier = StepBarrier({"state", "joystick"}, timeout_s=0.5)
+    barrier = StepBarrier({"state", "joystick"}, timeout_s=0.5, warmup_steps=0)
     barrier.offer("joystick", 1, "j1", now_s=0.0)  # no state has ever arrived
     assert barrier.expire(now_s=1.0) == []
     assert barrier.counters.skipped == 1 and not barrier.waiting
 
 
 def test_input_missing_from_lost_after_timeouts_in_a_row_is_no_longer_waited_for():
-    barrier = StepBarrier({"state", "trajectory"}, timeout_s=0.5, lost_after=3)
+    barrier = StepBarrier({"state", "trajectory"}, timeout_s=0.5, lost_after=3, warmup_steps=0)
     barrier.offer("trajectory", 0, "t0", now_s=0.0)
     barrier.offer("state", 0, "s0", now_s=0.0)
     now = 0.0
@@ -77,7 +77,7 @@ def test_input_missing_from_lost_after_timeouts_in_a_row_is_no_longer_waited_for
 
 
 def test_a_miss_between_good_steps_does_not_count_towards_lost():
-    barrier = StepBarrier({"state", "joystick"}, timeout_s=0.5, lost_after=2)
+    barrier = StepBarrier({"state", "joystick"}, timeout_s=0.5, lost_after=2, warmup_steps=0)
     for k in range(6):
         barrier.offer("state", k, "s", now_s=float(k))
         if k % 2 == 0:
@@ -88,7 +88,7 @@ def test_a_miss_between_good_steps_does_not_count_towards_lost():
 
 
 def test_a_newer_step_that_waited_only_for_the_lost_input_completes_when_it_is_lost():
-    barrier = StepBarrier({"state", "shaper"}, timeout_s=0.5, lost_after=1)
+    barrier = StepBarrier({"state", "shaper"}, timeout_s=0.5, lost_after=1, warmup_steps=0)
     barrier.offer("shaper", 0, "h0", now_s=0.0)
     barrier.offer("state", 0, "s0", now_s=0.0)
     barrier.offer("state", 1, "s1", now_s=1.0)
@@ -100,11 +100,11 @@ def test_a_newer_step_that_waited_only_for_the_lost_input_completes_when_it_is_l
 
 def test_lost_after_below_one_is_refused():
     with pytest.raises(ValueError, match="lost_after"):
-        StepBarrier({"a"}, timeout_s=1.0, lost_after=0)
+        StepBarrier({"a"}, timeout_s=1.0, lost_after=0, warmup_steps=0)
 
 
 def test_an_opened_step_times_out_even_if_no_input_for_it_ever_comes():
-    barrier = StepBarrier({"force"}, timeout_s=0.5, lost_after=2)
+    barrier = StepBarrier({"force"}, timeout_s=0.5, lost_after=2, warmup_steps=0)
     assert len(barrier.offer("force", 1, "f1", now_s=0.0)) == 1
     barrier.open(2, now_s=1.0)  # the plant published step 2; the drive is silent
     assert barrier.expire(now_s=1.2) == []
@@ -118,8 +118,20 @@ def test_an_opened_step_times_out_even_if_no_input_for_it_ever_comes():
 
 
 def test_an_answered_step_is_not_opened_again():
-    barrier = StepBarrier({"force"}, timeout_s=0.5)
+    barrier = StepBarrier({"force"}, timeout_s=0.5, warmup_steps=0)
     barrier.offer("force", 5, "f5", now_s=0.0)
     barrier.open(5, now_s=0.0)
     barrier.open(4, now_s=0.0)
     assert not barrier.waiting
+
+
+def test_the_first_steps_wait_longer_but_not_forever():
+    barrier = StepBarrier({"force"}, timeout_s=0.5, warmup_steps=2)
+    barrier.offer("force", 1, "f1", now_s=0.0)
+    barrier.open(2, now_s=0.0)
+    warm = 0.5 * StepBarrier.WARMUP_FACTOR
+    assert barrier.expire(now_s=0.9 * warm) == []  # one step done: still warming up
+    assert [s.stamp_ns for s in barrier.expire(now_s=1.1 * warm)] == [2]
+    barrier.open(3, now_s=100.0)  # two steps done: the plain timeout from now on
+    assert barrier.expire(now_s=100.4) == []
+    assert [s.stamp_ns for s in barrier.expire(now_s=100.6)] == [3]
