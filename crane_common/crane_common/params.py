@@ -81,9 +81,11 @@ def subtree(values: Mapping[str, Any], prefix: str) -> dict[str, Any]:
     return {k[len(head) :]: v for k, v in values.items() if k.startswith(head)}
 
 
-# Every node's executor, chosen per process. single_threaded is rclpy's default; events is
-# rclpy.experimental.EventsExecutor, faster, but in this rclpy (Jazzy 7.1) a timer on the
-# steady clock fires only once under it, and the nodes' lockstep watchdogs use such timers.
+# Every node's executor, chosen per process. single_threaded is rclpy's default; events
+# (rclpy.experimental.EventsExecutor) is ours on evidence (bench_graph, bench_realtime):
+# faster per message in lockstep and in real time. crane_common.ros.run drives it with
+# spin_once in a loop, where its timers are exact; its spin() is not used (in this rclpy it
+# ignored shutdown and SIGTERM at 100 % CPU with a 2 ms timer).
 EXECUTOR_SPEC = ParamSpec(
-    "executor", "single_threaded", "rclpy executor", choices=("single_threaded", "events")
+    "executor", "events", "rclpy executor", choices=("events", "single_threaded")
 )

@@ -200,8 +200,9 @@ def run(node_factory: Callable[[], Node], args: list[str] | None = None) -> None
         executor = make_executor(kind)
         executor.add_node(node)
         if kind == "events":
-            # This rclpy's EventsExecutor.spin() stops serving timers after a while (seen
-            # here: a steady-clock timer fired once); spin_once in a loop does not.
+            # This rclpy's EventsExecutor.spin() misbehaves: it ignored shutdown and SIGTERM
+            # at 100 % CPU with a 2 ms timer. spin_once in a loop serves every timer on time
+            # (measured: 50 ms, 1 s and 2 ms steady timers all exact over 5 s).
             while rclpy.ok():
                 executor.spin_once(timeout_sec=0.1)
         else:
