@@ -47,6 +47,15 @@ NODE_SPECS: tuple[ParamSpec, ...] = (
     ),
     ParamSpec("publish_rate", 100.0, "state publish and control rate", "Hz", 1.0, 2000.0),
     ParamSpec(
+        "clock_rate",
+        100.0,
+        "/clock publish rate in simulated time, at most publish_rate (every step); the nodes' "
+        "clocks need no finer grain: control runs on the messages' stamps",
+        "Hz",
+        1.0,
+        2000.0,
+    ),
+    ParamSpec(
         "real_time_factor",
         1.0,
         "simulated seconds per wall second (real_time mode)",

@@ -71,6 +71,8 @@ class PlantNode(Node):
         self._force_time: float | None = None  # sim time the last valid force came [s]
         self._quick_stop: QuickStop | None = None  # engaged while the drive is lost
         self.drive_lost_events = 0
+        self.late_steps = 0  # real time: steps without a valid force by the next tick
+        self.forces_received = 0  # valid or not
         self._gate = ValidatedParameters(
             self, crane_desc.SPECS + sim_specs() + NODE_SPECS, self._build, self._commit
         )
@@ -127,6 +129,7 @@ class PlantNode(Node):
         self._paused = values["paused"]
         self._mode = values["clock_mode"]
         self._dt_control = 1.0 / values["publish_rate"]
+        self._clock_every = max(1, round(values["publish_rate"] / values["clock_rate"]))
         self._drive_timeout = values["drive_timeout"]
         self._frame = values["frame_id"]
         if hasattr(self, "_rt_timer"):
@@ -136,6 +139,7 @@ class PlantNode(Node):
 
     # --- stepping ---------------------------------------------------------------------
     def _on_force(self, msg: DriveForce) -> None:
+        self.forces_received += 1
         reason = force_rejection(msg, self.crane)
         if reason:
             self.rejected[reason] = self.rejected.get(reason, 0) + 1
@@ -173,6 +177,11 @@ class PlantNode(Node):
 
     def _on_rt_tick(self) -> None:
         if self._mode == "real_time" and not self._paused:
+            # A real-time step whose force has not come by the next tick missed its deadline
+            # (the drive then applies the previous step's force for one more period).
+            if self._published_ns is not None and self._force_time is not None:
+                if stamp_ns(self._force.header.stamp) != self._published_ns:
+                    self.late_steps += 1
             self._advance_and_publish()
 
     def _drive_lost(self) -> bool:
@@ -228,7 +237,8 @@ class PlantNode(Node):
         sec, nanosec = ns_to_sec_nsec(ns)
         clock = Clock()
         clock.clock.sec, clock.clock.nanosec = sec, nanosec
-        self._clock_pub.publish(clock)
+        if self.steps % self._clock_every == 0:
+            self._clock_pub.publish(clock)
         state, sway = output_messages(out, clock.clock, self._frame)
         self._state_pub.publish(state)
         self._sway_pub.publish(sway)
@@ -272,6 +282,8 @@ class PlantNode(Node):
             "lockstep_timeouts": c.timed_out,
             "late_forces": c.late,
             "drive_lost_events": self.drive_lost_events,
+            "late_steps": self.late_steps,
+            "forces_received": self.forces_received,
             **{f"rejected_{k}": v for k, v in sorted(self.rejected.items())},
         }
 

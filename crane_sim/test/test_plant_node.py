@@ -13,8 +13,10 @@ rclpy = pytest.importorskip("rclpy")
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
+from rosgraph_msgs.msg import Clock  # noqa: E402
 
 from crane_common.ros import CONTROL_QOS  # noqa: E402
+from crane_common.stamps import stamp_ns  # noqa: E402
 from crane_interfaces.msg import DriveForce, SwayAngle, TrolleyState  # noqa: E402
 from crane_sim.plant_node import PlantNode  # noqa: E402
 
@@ -30,11 +32,18 @@ class Driver(Node):
         self.pub = self.create_publisher(DriveForce, "drive_force", CONTROL_QOS)
         self.create_subscription(TrolleyState, "trolley_state", self._on_state, CONTROL_QOS)
         self.create_subscription(SwayAngle, "sway_angle", self.sways.append, CONTROL_QOS)
+        self.clocks: list[int] = []
+        self.create_subscription(
+            Clock, "/clock", lambda m: self.clocks.append(stamp_ns(m.clock)), CONTROL_QOS
+        )
 
     def _on_state(self, msg: TrolleyState) -> None:
         k = len(self.states)
         self.states.append(msg)
-        force = DriveForce(trolley=self.force_of_step(k))
+        value = self.force_of_step(k)
+        if value is None:
+            return  # the drive is gone
+        force = DriveForce(trolley=value)
         force.header.stamp = msg.header.stamp
         self.pub.publish(force)
 
@@ -58,6 +67,7 @@ def _run_lockstep(context, spin_until, steps: int, force_of_step=None, **params)
         executor.shutdown()
         plant.destroy_node()
         driver.destroy_node()
+    counters["clocks"] = sorted(set(driver.clocks))
     return driver.states[:steps], driver.sways[:steps], counters
 
 
@@ -118,3 +128,30 @@ def test_invalid_parameters_are_refused_with_a_reason(ros_context):
         assert plant.get_parameter("crane.payload_mass").value == pytest.approx(20_000.0)
     finally:
         plant.destroy_node()
+
+
+def test_a_lockstep_plant_whose_drive_goes_silent_quick_stops_and_runs_on(ros_context, spin_until):
+    # 20 kN for 3 s, then the drive answers no more.
+    states, _sway, counters = _run_lockstep(
+        ros_context,
+        spin_until,
+        1800,
+        force_of_step=lambda k: 20_000.0 if k < 300 else None,
+        lockstep_timeout=0.05,
+    )
+    v = [s.trolley_velocity for s in states]
+    assert v[299] > 0.5  # moving when the drive went silent
+    # Three timed-out steps held the last force, then the drives' quick stop took over.
+    assert counters["lockstep_timeouts"] == 3 and counters["drive_lost_events"] == 1
+    stop_s = v[303] / 0.3  # the crane's trolley_max_accel ramp
+    assert abs(v[303 + round(stop_s * 100) + 200]) < 0.05
+    assert max(abs(x) for x in v[310:]) <= v[303] + 0.05  # never sped up
+
+
+def test_clock_is_published_at_clock_rate_not_every_step(ros_context, spin_until):
+    _states, _sway, counters = _run_lockstep(
+        ros_context, spin_until, 200, publish_rate=100.0, clock_rate=10.0
+    )
+    clocks = counters["clocks"]
+    assert len(clocks) >= 19
+    assert all(b - a == 100_000_000 for a, b in zip(clocks, clocks[1:], strict=False))
