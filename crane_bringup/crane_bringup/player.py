@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from action_msgs.msg import GoalStatus
+from builtin_interfaces.msg import Time
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
@@ -78,6 +79,8 @@ class ScenarioPlayer(Node):
         self._goal_handle = None
         self._pending: list[Any] = []  # futures the joystick of this step waits for
         self._held_stamp = None
+        self._ahead_ns: int | None = None  # stamp of the next step's joystick, sent ahead
+        self._period_ns = round(NS_PER_S / scenario.control_rate)
         self._joy_pub = self.create_publisher(JoystickCommand, "joystick", CONTROL_QOS)
         self.create_subscription(TrolleyState, "trolley_state", self._on_state, CONTROL_QOS)
         self.create_subscription(SwayAngle, "sway_angle", self._on_sway, CONTROL_QOS)
@@ -174,14 +177,41 @@ class ScenarioPlayer(Node):
         log.rope_length.append(msg.rope_length)
         if t >= self.scenario.duration - 1e-9 and not self.fault:
             self.done = True
+        stamp = stamp_ns(msg.header.stamp)
+        self._held_stamp = msg.header.stamp
+        if stamp == self._ahead_ns:
+            self._publish_ahead(stamp)  # this step's joystick went out with the last step
+            return
         if not self.fault:
             for action in self._timeline.due(t):
                 self._dispatch(action, t)
-        self._held_stamp = msg.header.stamp
         if self.lockstep and self._pending:
             self._release()  # publishes once every pending answer is in (now or later)
         else:
             self._publish_joystick()
+            self._publish_ahead(stamp)
+
+    def _publish_ahead(self, stamp: int) -> None:
+        """In lockstep, publish the joystick of the next step now, unless a goal is due then.
+
+        The shaper and the trajectory node then have it before the plant's next state, which
+        takes the player off the ring's critical path (plant -> stages -> drive -> plant). A
+        step with a goal or a cancel keeps the order above: its joystick only after the
+        server's answer. Were the predicted stamp wrong (a control period that is not a
+        whole number of the plant's steps), the step's own joystick still goes out when its
+        state comes, and the stray one is dropped by the stages' barriers.
+        """
+        if not self.lockstep or self.fault or self.done:
+            return
+        nxt = stamp + self._period_ns
+        t = nxt / NS_PER_S
+        if any(not isinstance(a, JoystickAction) for a in self._timeline.peek(t)):
+            return
+        for action in self._timeline.due(t):
+            self._demand = action
+        sec, nanosec = divmod(nxt, NS_PER_S)
+        self._publish_joystick(Time(sec=sec, nanosec=nanosec))
+        self._ahead_ns = nxt
 
     def _dispatch(self, action, t: float) -> None:
         if isinstance(action, JoystickAction):
@@ -273,9 +303,10 @@ class ScenarioPlayer(Node):
         if self._pending and all(f.done() for f in self._pending):
             self._pending.clear()
             self._publish_joystick()
+            self._publish_ahead(stamp_ns(self._held_stamp))
 
-    def _publish_joystick(self) -> None:
+    def _publish_joystick(self, stamp=None) -> None:
         d = self._demand
         msg = JoystickCommand(trolley=d.trolley, gantry=d.gantry, hoist=d.hoist, enable=d.enable)
-        msg.header.stamp = self._held_stamp
+        msg.header.stamp = self._held_stamp if stamp is None else stamp
         self._joy_pub.publish(msg)

@@ -155,6 +155,14 @@ class TimelineCursor:
             self._next += 1
         return out
 
+    def peek(self, t: float) -> list[Action]:
+        """What ``due(t)`` would hand out, without handing it out."""
+        out, i = [], self._next
+        while i < len(self._events) and self._events[i].t <= t + 1e-9:
+            out.append(self._events[i].action)
+            i += 1
+        return out
+
 
 def _number(where: str, value: Any, low: float | None = None, high: float | None = None) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):

@@ -47,7 +47,9 @@ def test_timeline_actions_and_phases():
     cursor = TimelineCursor(s)
     assert cursor.due(1.0) == [s.timeline[0].action]
     assert cursor.due(1.5) == []
+    assert cursor.peek(3.0) == [move] and cursor.peek(3.0) == [move]  # hands nothing out
     assert cursor.due(10.0) == [move, s.timeline[2].action]
+    assert cursor.peek(10.0) == []
 
 
 @pytest.mark.parametrize(
