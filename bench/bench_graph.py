@@ -1,11 +1,11 @@
 """Lockstep throughput of the whole four-node graph, per executor, side by side in one run.
 
-Runs ``crane-bringup paper-000 --no-compare`` (30 s simulated at 100 Hz, plant, shaper,
-trajectory, drive and the scenario player) once with every node on rclpy's default
-SingleThreadedExecutor and once with ``executor: events`` (rclpy.experimental's
-EventsExecutor), and reports simulated seconds per wall second. The wall time is
-bringup's own figure for the run, which includes starting the five processes and
-connecting the graph (about 3 s). Target (issue 8): 10x.
+Runs ``crane-bringup paper-000 --no-compare`` (30 s simulated at 100 Hz: plant, shaper,
+trajectory, drive and the scenario player) with every node on rclpy's SingleThreadedExecutor
+and on the EventsExecutor (the default), the latter also with ``/clock`` at 10 Hz instead of
+on every step, and reports simulated seconds per wall second of stepping (bringup's
+``stepping_wall_s``: from the scenario clock's start to its end) and of the whole run (with
+starting five processes and connecting the graph, about 3 s). Target (issue 8): 10x.
 
 Prints the figures and writes bench/results/bench_graph.json.
 """
@@ -15,47 +15,59 @@ from __future__ import annotations
 import json
 import os
 import random
-import re
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
 SIMULATED_S = 30.0
+VARIANTS = (("single_threaded", 100.0), ("events", 100.0), ("events", 10.0))
 
 
-def run(extra_params: Path | None) -> float:
-    argv = [str(Path(sys.executable).parent / "crane-bringup"), "paper-000", "--no-compare"]
-    if extra_params is not None:
-        argv += ["--params", str(extra_params)]
+def run(params: Path, tmp: Path) -> dict[str, float]:
+    """One bringup run; its ``wall_s`` and ``stepping_wall_s``."""
+    summary = tmp / "summary.json"
+    argv = [
+        str(Path(sys.executable).parent / "crane-bringup"),
+        "paper-000",
+        "--no-compare",
+        "--params",
+        str(params),
+        "--json",
+        str(summary),
+    ]
     out = subprocess.run(argv, capture_output=True, text=True, timeout=900, env=os.environ)
     if out.returncode != 0:
         raise RuntimeError(f"bringup failed: {out.stderr}")
-    match = re.search(r"paper-000 \(([\d.]+) s wall\)", out.stdout)
-    if not match:
-        raise RuntimeError(f"no wall time in bringup's output:\n{out.stdout}")
-    return float(match.group(1))
+    got = json.loads(summary.read_text())["paper-000"]
+    return {"wall_s": got["wall_s"], "stepping_wall_s": got["stepping_wall_s"]}
 
 
 def main() -> None:
     os.environ.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().randint(1, 100)))
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    figures: dict = {}
     with tempfile.TemporaryDirectory() as tmp:
-        events = Path(tmp) / "events.yaml"
-        events.write_text("/**:\n  ros__parameters:\n    executor: events\n")
-        walls = {"single_threaded": run(None), "events": run(events)}
-    figures = {
-        kind: {"wall_s": wall, "real_time_factor": SIMULATED_S / wall}
-        for kind, wall in walls.items()
-    }
-    figures["events_speedup"] = walls["single_threaded"] / walls["events"]
-    for kind in ("single_threaded", "events"):
-        f = figures[kind]
+        for executor, clock_rate in VARIANTS:
+            name = f"{executor}, /clock {clock_rate:g} Hz"
+            params = Path(tmp) / f"{executor}-{clock_rate:g}.yaml"
+            params.write_text(
+                f"/**:\n  ros__parameters:\n    executor: {executor}\n"
+                f"/**/plant:\n  ros__parameters:\n    clock_rate: {clock_rate}\n"
+            )
+            f = run(params, Path(tmp))
+            f["real_time_factor_stepping"] = SIMULATED_S / f["stepping_wall_s"]
+            f["real_time_factor_whole_run"] = SIMULATED_S / f["wall_s"]
+            figures[name] = f
+    base = figures["single_threaded, /clock 100 Hz"]["stepping_wall_s"]
+    for name, f in figures.items():
+        f["speedup_over_first"] = base / f["stepping_wall_s"]
         print(
-            f"lockstep graph, {kind}: {SIMULATED_S:.0f} s simulated in {f['wall_s']:.1f} s "
-            f"wall = {f['real_time_factor']:.2f}x real time (target 10x)"
+            f"lockstep graph, {name}: {SIMULATED_S:.0f} s simulated, stepping "
+            f"{f['stepping_wall_s']:.1f} s wall = {f['real_time_factor_stepping']:.2f}x real "
+            f"time (target 10x; whole run {f['wall_s']:.1f} s = "
+            f"{f['real_time_factor_whole_run']:.2f}x), {f['speedup_over_first']:.2f}x the first"
         )
-    print(f"events executor speed-up, same run: {figures['events_speedup']:.2f}x")
     out = Path(__file__).parent / "results"
     out.mkdir(exist_ok=True)
     (out / "bench_graph.json").write_text(json.dumps(figures, indent=2))

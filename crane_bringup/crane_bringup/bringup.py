@@ -58,6 +58,7 @@ class RunOutcome:
     message: str
     goals: list[dict[str, Any]]
     fault_stop: dict[str, Any] | None = None
+    stepping_s: float | None = None  # wall time from the scenario clock's start to its end
 
 
 # The nodes whose death leaves a crane that can still be brought to rest: the plant goes on
@@ -193,7 +194,9 @@ def run_graph(
         pids = " ".join(f"{name}={pid}" for name, pid in sup.pids().items())
         print(f"crane-bringup: graph connected, scenario clock started ({pids})", flush=True)
         budget = scenario.duration * (1.5 if not lockstep else 20.0) + 60.0
+        stepping_from = time.monotonic()
         failure = spin_until(lambda: player.done, budget, "running the scenario")
+        stepping_s = time.monotonic() - stepping_from
         if failure:
             fault = None
             if set(dead_seen) & CAN_STOP_WITHOUT:
@@ -203,7 +206,7 @@ def run_graph(
         paused = player.pause_plant()
         spin_until(paused.done, 5.0, "finishing")
         metrics = run_metrics(_arrays(player.log), scenario.phases(), goals_by_time(scenario))
-        return RunOutcome(EXIT_OK, metrics, "done", player.log.goals)
+        return RunOutcome(EXIT_OK, metrics, "done", player.log.goals, stepping_s=stepping_s)
     finally:
         # Nodes first, the recorder last so that it has every message the nodes sent.
         sup.stop([n.name for n in nodes if n.name in sup.children])
@@ -307,7 +310,9 @@ def main(argv: list[str] | None = None) -> int:
                 if outcome.fault_stop is not None:
                     summary[sc.name] = {"fault_stop": outcome.fault_stop, "wall_s": wall}
                 break
-            print(format_summary(f"{sc.name} ({wall:.1f} s wall)", outcome.metrics))
+            assert outcome.stepping_s is not None
+            head = f"{sc.name} ({wall:.1f} s wall, {outcome.stepping_s:.1f} s of it stepping)"
+            print(format_summary(head, outcome.metrics))
             for g in outcome.goals:
                 print(
                     f"  move at t={g['t_sent']:.2f} s: {g.get('status', 'no result')}, "
@@ -315,7 +320,12 @@ def main(argv: list[str] | None = None) -> int:
                 )
             if record:
                 print(f"  bag: {record}")
-            summary[sc.name] = {"metrics": outcome.metrics, "goals": outcome.goals, "wall_s": wall}
+            summary[sc.name] = {
+                "metrics": outcome.metrics,
+                "goals": outcome.goals,
+                "wall_s": wall,
+                "stepping_wall_s": outcome.stepping_s,
+            }
     except Interrupted:
         print("crane-bringup: interrupted; every node stopped", file=sys.stderr)
         code = EXIT_INTERRUPTED
