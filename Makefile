@@ -48,6 +48,10 @@ test: setup
 bench: setup
 	@for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
 
+# Ten minutes of the real-time graph at 500 Hz: lost messages, memory, latency (bench/soak.py).
+soak: setup
+	$(PY) bench/soak.py
+
 lint: setup
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
