@@ -103,7 +103,7 @@ def _params_file(
 def run(
     duration_s: float,
     rate_hz: float = 500.0,
-    executor: str = "single_threaded",
+    executor: str = "events",
     plant: dict[str, Any] | None = None,
 ) -> dict:
     """Run the real-time graph for ``duration_s`` wall seconds after warm-up; the figures."""
