@@ -18,7 +18,8 @@ the operator:
 * plant period jitter: intervals between the probe's receptions of consecutive states.
 * the control path, from the nodes' own counters once the plant is paused at the end: the
   plant's steps, the shaper's and the drive's answered steps and the forces the plant
-  received must all be equal (nothing lost between the processes); ``late_steps`` counts
+  received must all be equal (nothing lost between the processes), and so must the
+  joystick messages the probe sent and the shaper accepted; ``late_steps`` counts
   steps whose force was not in by the plant's next tick (the plant then holds the last
   force for one more period).
 * what the probe itself saw (a consumer off the control path, like a recorder): states
@@ -42,7 +43,7 @@ import numpy as np
 
 HOIST_STEP = 0.0005  # joystick fraction: 1 mm/s of a 2 m/s hoist
 WARMUP_S = 3.0
-TOGGLE_TIMEOUT_S = 0.1
+TOGGLE_TIMEOUT_S = 0.5  # far above the ~3 periods a toggle takes, above a scheduling stall
 NODES = ("plant", "shaper", "trajectory", "drive")
 
 
@@ -71,6 +72,7 @@ class Probe:
     diagnostics: dict[str, dict[str, str]] = field(default_factory=dict)
     target: float = 0.0
     toggled_at: float | None = None
+    joysticks_sent: int = 0
 
 
 def _params_file(
@@ -170,6 +172,7 @@ def run(
         msg = JoystickCommand(trolley=0.0, gantry=0.0, hoist=hoist_rate, enable=True)
         msg.header.stamp = node.get_clock().now().to_msg()
         joy_pub.publish(msg)
+        probe.joysticks_sent += 1
 
     def set_paused(client: AsyncParameterClient, paused: bool) -> None:
         end = time.monotonic() + 10.0
@@ -192,6 +195,10 @@ def run(
             node.count_publishers("/crane/drive_force") >= 1
             and {"shaper"}
             <= {i.node_name for i in node.get_subscriptions_info_by_topic("/crane/joystick")}
+            # matched with this publisher too, so that no joystick message of the count is
+            # sent before the shaper can get it
+            and joy_pub.get_subscription_count()
+            >= len(node.get_subscriptions_info_by_topic("/crane/joystick"))
             and len(probe.diagnostics) >= 4
         ):
             if sup.dead() or time.monotonic() > deadline:
@@ -278,6 +285,8 @@ def _figures(probe: Probe, rate_hz: float, duration_s: float, rss: dict) -> dict
             "plant_forces_received": count("plant", "forces_received"),
             "late_steps": count("plant", "late_steps"),
             "drive_lost_events": count("plant", "drive_lost_events"),
+            "joysticks_sent": probe.joysticks_sent,
+            "shaper_joysticks_accepted": count("shaper", "accepted"),
         },
         "probe_states_received": len(stamps),
         "probe_states_missing": int(expected - len(stamps)),
@@ -330,7 +339,9 @@ def print_figures(title: str, f: dict[str, Any]) -> None:
         f"  control path: plant steps {cp['plant_steps']}, answered by shaper "
         f"{cp['shaper_steps']}, trajectory {cp['trajectory_steps']}, drive "
         f"{cp['drive_steps']}; forces received by the plant {cp['plant_forces_received']}; "
-        f"late steps {cp['late_steps']}; drive lost {cp['drive_lost_events']}"
+        f"late steps {cp['late_steps']}; drive lost {cp['drive_lost_events']}; joystick "
+        f"messages sent {cp['joysticks_sent']}, accepted by the shaper "
+        f"{cp['shaper_joysticks_accepted']}"
     )
     print(
         f"  probe (off the control path): {f['probe_states_missing']} of "

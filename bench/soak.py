@@ -2,9 +2,10 @@
 
 Same harness as bench_realtime (``_realtime.py``), default executor. Passes when nothing
 was lost on the control path (every plant step answered by the shaper, the trajectory node
-and the drive, every force received by the plant), every toggle of the operator's joystick
-was answered, the drive was never lost, and no node's RSS grew by more than 5 % (and 5 MB)
-from after warm-up to the end. Late steps (a force not in by the plant's next tick) are
+and the drive, every force received by the plant, every joystick message received by the
+shaper), every toggle of the operator's joystick was answered within 0.5 s, the drive was
+never lost, and no node's RSS grew by more than 5 % (and 5 MB) from after warm-up to the
+end. Late steps (a force not in by the plant's next tick) are
 reported, not failed: they are the machine's load, not a loss. Prints the figures, PASS
 or FAIL per check, writes bench/results/soak.json and exits 1 on a failed check.
 
@@ -36,7 +37,12 @@ def checks(f: dict) -> dict[str, bool]:
         "every state step answered by shaper, trajectory and drive": bool(steps)
         and steps == cp["shaper_steps"] == cp["trajectory_steps"] == cp["drive_steps"],
         "every force reached the plant": cp["plant_forces_received"] == cp["drive_steps"],
-        "every joystick toggle answered": f["joystick_to_force_ms"]["unanswered_toggles"] == 0,
+        "every joystick message reached the shaper": cp["joysticks_sent"]
+        == cp["shaper_joysticks_accepted"],
+        "every joystick toggle answered within 0.5 s": f["joystick_to_force_ms"][
+            "unanswered_toggles"
+        ]
+        == 0,
         "drive never lost": cp["drive_lost_events"] == 0,
         "node memory flat": flat,
     }
