@@ -860,6 +860,7 @@ class _Axis:
             mg.rate_scale /= 1.0 + extra / lim.max_force_rate
             return self.setup()
         self._cache = {}
+        self._secant: dict[int, tuple[float, float]] = {}  # idx -> (kappa, got / want)
         if self.kappa == [1.0, 1.0] and peak > 0.0:
             # first guess of the nonlinear gain: the hold accelerates at g tan(phi)
             self.kappa = [peak / math.tan(peak)] * 2
@@ -1037,12 +1038,7 @@ class _Axis:
         shift = 0.0
         t_end = self.end_time
         for idx, ch, r, miss in zip(self._kidx, self.changes, ratios, misses, strict=True):
-            if ch.design.hold > 0.0:
-                # the hold accelerates at exactly g tan(phi_p): a Newton step on the hold
-                pk = ch.design.peak
-                self.kappa[idx] += miss / (ch.v_after - ch.v_before) * pk / math.tan(pk)
-            else:
-                self.kappa[idx] *= r
+            self.kappa[idx] += miss / self._kappa_slope(idx, ch, r, miss)
             new = self._design(idx, abs(ch.v_after - ch.v_before))
             shift += (new.duration - ch.design.duration) * (ch.v_before + ch.v_after) / 2
             shift += miss * (t_end - ch.end + 0.5 * ch.duration)
@@ -1071,6 +1067,34 @@ class _Axis:
             self.vel = math.copysign(vmax, self.vel)
             self.cruise, self.cruise_mode = 1e-9, True
         return err
+
+    def _kappa_slope(self, idx: int, ch: SpeedChange, ratio: float, miss: float) -> float:
+        """d(speed gained) / d(kappa) of change ``idx`` [m/s] for the next sweep's kappa.
+
+        Without a hold: in proportion to kappa. With one, the model is that the hold
+        accelerates at exactly g tan(phi_p), so the speed gained grows like
+        ``want tan(phi_p) / phi_p`` with kappa; hoisting bends that by a few percent, which
+        the model alone pays for with one sweep per ~1.8 digits (6 sweeps for 35 m -> 20 m).
+        The secant through the last two sweeps measures it; it is used when it agrees with
+        the model within a factor 2 (5 sweeps). On changes without a hold (two coupled
+        axes) the secant cost a sweep, so it is not used there.
+        """
+        want = ch.v_after - ch.v_before
+        got = want - miss
+        k_now = self.kappa[idx]
+        if ch.design.hold <= 0.0:
+            return want / ratio / k_now  # = got / kappa
+        pk = ch.design.peak
+        slope = want * math.tan(pk) / pk
+        prev = self._secant.get(idx)
+        self._secant[idx] = (k_now, got / want)
+        if prev is not None and abs(miss) > 1e-12 * abs(want):
+            dk = k_now - prev[0]
+            if dk != 0.0:
+                measured = (got / want - prev[1]) * want / dk
+                if 0.5 < measured / slope < 2.0:
+                    slope = measured
+        return slope
 
     def _design(self, idx: int, dv: float) -> SpeedChangeDesign:
         """Design (cached on the requested magnitude) of change ``idx``."""
