@@ -37,6 +37,10 @@ from crane_shaper.config import NODE_SPECS, build_config, map_joy
 from crane_shaper.stage import Demand, ShaperConfig, ShaperStage
 
 
+def _demand(msg: JoystickCommand) -> Demand:
+    return Demand(msg.trolley, msg.gantry, msg.hoist, msg.enable)
+
+
 class ShaperNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("shaper", namespace="crane", **kwargs)
@@ -47,7 +51,8 @@ class ShaperNode(Node):
             self, crane_desc.SPECS + NODE_SPECS, self._build, self._commit
         )
         values = self._gate.values
-        required = {"state", "joystick"} if values["lockstep"] else {"state"}
+        self._lockstep = values["lockstep"]
+        required = {"state", "joystick"} if self._lockstep else {"state"}
         self._barrier = StepBarrier(required, values["lockstep_timeout"])
         self._pub = self.create_publisher(
             VelocityReference, "shaper/velocity_reference", CONTROL_QOS
@@ -88,7 +93,8 @@ class ShaperNode(Node):
             )
 
     def _on_joystick(self, msg: JoystickCommand) -> None:
-        self._take(Demand(msg.trolley, msg.gantry, msg.hoist, msg.enable))
+        if not self._lockstep:
+            self._take(_demand(msg))
         self._answer(self._barrier.offer("joystick", stamp_ns(msg.header.stamp), msg, wall_now()))
 
     def _on_joy(self, msg: Joy) -> None:
@@ -105,6 +111,13 @@ class ShaperNode(Node):
             state: TrolleyState = step.inputs["state"]
             self._rope = state.rope_length
             self._state_time_s = step.stamp_ns / NS_PER_S
+            joy = step.inputs.get("joystick")
+            if self._lockstep and joy is not None and stamp_ns(joy.header.stamp) == step.stamp_ns:
+                # In lockstep a step takes its own joystick, not the newest one: the player
+                # sends the next step's joystick ahead, and it may come before this step's
+                # state (taking it on arrival made a run differ from the last). A step that
+                # timed out holds the demand taken last (and the joystick timeout runs).
+                self._take(_demand(joy))
             ref = self.stage.step(step.stamp_ns / NS_PER_S, state.rope_length)
             msg = VelocityReference(
                 trolley_velocity=ref.trolley_velocity,

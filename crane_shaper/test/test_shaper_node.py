@@ -178,3 +178,20 @@ def test_live_kind_change_never_jumps_and_bad_kind_is_refused(rig):
     [bad] = r.shaper.set_parameters([Parameter("shaper.kind", value="zz")])
     assert not bad.successful and "zz" in bad.reason
     assert r.shaper.stage.config.kind == "zv"
+
+
+def test_in_lockstep_a_step_takes_its_own_joystick_even_if_the_next_came_first(rig):
+    r = rig(**{"shaper.kind": "none"}, lockstep=True, joystick_timeout=30.0)
+    # The scenario player sends step k+1's joystick ahead: it may come before state k.
+    for k, demand in ((0, 0.0), (1, 1.0)):
+        msg = JoystickCommand(trolley=demand, enable=True)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = ns_to_sec_nsec(k * 10_000_000)
+        r.cmd_pub.publish(msg)
+    latest = r.shaper._barrier.latest  # both in (one publisher, reliable: in order)
+    assert r.spin_until(r.executor, lambda: latest.get("joystick", JoystickCommand()).trolley, 5.0)
+    [first] = r.steps(1)
+    # step 0's demand, not step 1's (the output is the value at the start of the period and
+    # the rate over it)
+    assert first.trolley_velocity == 0.0 and first.trolley_acceleration == 0.0
+    [second] = r.steps(1)
+    assert second.trolley_acceleration == pytest.approx(A_MAX)  # step 1 takes its own
