@@ -207,7 +207,9 @@ def test_a_node_killed_mid_move_is_named_and_the_crane_stops(
         CONTROL_QOS,
     )
     try:
-        assert spin_until(executor, lambda: speed[0] > 1.9, 60.0), "the move never cruised"
+        # at cruise (2 m/s): the move is sway-free there; see the README for a kill while
+        # the move is still accelerating
+        assert spin_until(executor, lambda: speed[0] > 1.995, 60.0), "the move never cruised"
         os.kill(pids[victim], signal.SIGKILL)
         out, err = proc.communicate(timeout=200)
     finally:

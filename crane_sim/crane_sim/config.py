@@ -63,8 +63,16 @@ NODE_SPECS: tuple[ParamSpec, ...] = (
         0.01,
         100.0,
     ),
+    # Longer than the drive's own lockstep_timeout (1 s): the drive may wait that long for a
+    # dead stage's reference before it answers, and a plant that timed out first would take
+    # the drive for lost and quick-stop a crane whose move could go on (seen: 2 of 3 steps).
     ParamSpec(
-        "lockstep_timeout", 1.0, "wall time to wait for a step's drive force", "s", 0.001, 60.0
+        "lockstep_timeout",
+        2.5,
+        "wall time to wait for a step's drive force; keep it above the drive's",
+        "s",
+        0.001,
+        60.0,
     ),
     ParamSpec(
         "drive_timeout",
