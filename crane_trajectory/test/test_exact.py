@@ -106,3 +106,48 @@ def test_piecewise_integration_is_exact_for_smooth_pieces() -> None:
     assert_allclose(
         xk, x0 + v0 * breaks + (1 - np.cos(w * breaks)) / w**2 + 0.01 * breaks**5, atol=1e-12
     )
+
+
+def test_batch_paths_equal_the_plain_ones() -> None:
+    """from_nodes, cubic_nodes and the position-only evaluators are the planner's fast
+    paths: each must give what fit_pieces + integrate_pieces + evaluate give."""
+    breaks = np.array([0.0, 0.7, 2.0, 2.05, 5.0])
+    n = 10
+    tn = exact.node_times(breaks, n)
+    mid, half = 0.5 * (breaks[1:] + breaks[:-1]), 0.5 * np.diff(breaks)
+    accs = [np.cos(1.3 * tn) + 0.2 * tn**3, np.sin(0.4 * tn) - tn]
+    starts = [(1.5, -0.4), (-2.0, 0.3)]
+    t = np.linspace(0.0, 5.0, 301)
+    for motions in (
+        exact.PiecewiseMotion.from_nodes(breaks, accs, starts, half, mid),
+        exact.PiecewiseMotion.from_nodes(breaks, accs[:1], starts[:1], half, mid),  # one
+    ):
+        for got, acc, (x0, v0) in zip(motions, accs, starts, strict=False):
+            xc, xk, vk = exact.integrate_pieces(breaks, exact.fit_pieces(acc, n), x0, v0)
+            plain = exact.PiecewiseMotion(breaks, xc, xk, vk)
+            assert_allclose(got.x_knots, xk, rtol=0, atol=1e-12)
+            assert_allclose(got.v_knots, vk, rtol=0, atol=1e-12)
+            x, v, a, j = plain.evaluate(t)
+            for mine, ref in zip(got.evaluate(t), (x, v, a, j), strict=True):
+                assert_allclose(mine, ref, rtol=0, atol=1e-9)
+            assert_allclose(got.positions(t), x, rtol=0, atol=1e-12)
+            assert_allclose([got.position(float(s)) for s in t], x, rtol=0, atol=1e-12)
+            for i in range(len(breaks) - 1):
+                grid = np.linspace(breaks[i], breaks[i + 1], 33)
+                assert_allclose(got.piece_positions(i, 33), plain.evaluate(grid)[0], atol=1e-12)
+    # Piecewise cubics from their midpoint Taylor coefficients, at the nodes.
+    # rows: value and first three derivatives at each piece's midpoint; columns: pieces
+    cub = np.array(
+        [
+            [0.5, 1.0, 0.1, -0.2],
+            [-1.0, 0.0, 0.2, 0.7],
+            [2.0, -3.0, 0.3, 0.0],
+            [0.25, 0.0, 0.4, -1.5],
+        ]
+    )
+    x, v, a = exact.cubic_nodes(cub[None], half, n)[0]
+    u = tn - mid[:, None]
+    c0, c1, c2, c3 = (cub[k][:, None] for k in range(4))
+    assert_allclose(x, c0 + c1 * u + c2 * u**2 / 2 + c3 * u**3 / 6, atol=1e-12)
+    assert_allclose(v, c1 + c2 * u + c3 * u**2 / 2, atol=1e-12)
+    assert_allclose(a, c2 + c3 * u, atol=1e-12)
