@@ -149,10 +149,8 @@ class TimelineCursor:
 
     def due(self, t: float) -> list[Action]:
         """The actions of every event with ``t_event <= t`` not handed out yet, in order."""
-        out = []
-        while self._next < len(self._events) and self._events[self._next].t <= t + 1e-9:
-            out.append(self._events[self._next].action)
-            self._next += 1
+        out = self.peek(t)
+        self._next += len(out)
         return out
 
     def peek(self, t: float) -> list[Action]:
