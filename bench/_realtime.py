@@ -67,7 +67,6 @@ class Probe:
 
     state_rx: dict[int, float] = field(default_factory=dict)  # stamp ns -> rx time
     force_rx: dict[int, float] = field(default_factory=dict)
-    force_hoist: dict[int, float] = field(default_factory=dict)
     joy_latency: list[float] = field(default_factory=list)
     diagnostics: dict[str, dict[str, str]] = field(default_factory=dict)
     target: float = 0.0
@@ -154,7 +153,6 @@ def run(
             return
         k = stamp_ns(msg.header.stamp)
         probe.force_rx[k] = now
-        probe.force_hoist[k] = msg.hoist_rate
         if probe.toggled_at is not None and abs(msg.hoist_rate - probe.target) < 1e-7:
             probe.joy_latency.append(now - probe.toggled_at)
             probe.toggled_at = None
