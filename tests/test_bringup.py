@@ -104,6 +104,10 @@ def test_summary_and_report_metrics_are_within_bounds(paper000, tmp_path):
     root, live = paper000
     assert "graph connected" in live.stdout and "whole run" in live.stdout
     summary = json.loads((root / "live.json").read_text())
+    # The stepping is part of the run's wall time (bench_graph's throughput figure).
+    walls = summary["paper-000"]
+    assert 0.0 < walls["stepping_wall_s"] < walls["wall_s"]
+    assert "s of it stepping" in live.stdout
     run = summary["paper-000"]["metrics"]["run"]
     # Paper 000 Section 3 with ZVD at the force-mode frequency: sway peaks in the tens of
     # mrad and is gone after the stop; the drive never exceeds F = 20 kN.
