@@ -155,3 +155,17 @@ def test_clock_is_published_at_clock_rate_not_every_step(ros_context, spin_until
     clocks = counters["clocks"]
     assert len(clocks) >= 19
     assert all(b - a == 100_000_000 for a, b in zip(clocks, clocks[1:], strict=False))
+
+
+def test_real_time_counts_the_steps_whose_force_missed_the_next_tick(ros_context, spin_until):
+    # The drive answers the first 20 steps, then no more: every later tick is a late step.
+    _states, _sway, counters = _run_lockstep(
+        ros_context,
+        spin_until,
+        60,
+        force_of_step=lambda k: 1_000.0 if k < 20 else None,
+        clock_mode="real_time",
+    )
+    assert counters["forces_received"] == 20
+    assert counters["late_steps"] >= 60 - 20 - 1
+    assert counters["lockstep_timeouts"] == 0  # real time: no barrier waits
