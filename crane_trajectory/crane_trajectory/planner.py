@@ -414,12 +414,8 @@ class SpeedChange:
                 out[k] += (amp * w) * u[k]
         return out[0], out[1], out[2], out[3]
 
-    def breaks(self) -> np.ndarray:
-        """Absolute times where the law changes piece."""
-        return np.array(self.break_list())
-
     def break_list(self) -> list[float]:
-        """:meth:`breaks` as a plain list."""
+        """Absolute times where the law changes piece."""
         unit = self.design.break_list()
         if len(self.taps) == 1:
             return [self.start + x for x in unit]
