@@ -23,6 +23,7 @@ import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy.optimize import brentq
@@ -35,16 +36,12 @@ ScalarDurationFn = Callable[[float], float]
 _GRID = 129
 
 
-def _displacement(v0: float, vel: np.ndarray, dur: DurationFn) -> tuple[np.ndarray, np.ndarray]:
-    t2 = dur(np.abs(vel))
-    t1 = t2 if v0 == 0.0 else dur(np.abs(vel - v0))  # from rest both changes are |V|
-    return t1 * (v0 + vel) / 2 + t2 * vel / 2, t1 + t2
-
-
-def _displacement_at(v0: float, vel: float, dur1: ScalarDurationFn) -> tuple[float, float]:
-    """:func:`_displacement` at one speed (the same arithmetic on plain floats)."""
-    t2 = dur1(abs(vel))
-    t1 = t2 if v0 == 0.0 else dur1(abs(vel - v0))
+def _displacement(v0: float, vel: Any, dur: Any) -> tuple[Any, Any]:
+    """Distance [m] and time [s] of the two speed changes v0 -> vel -> 0, for an array of
+    speeds with a :data:`DurationFn` or for one speed with a :data:`ScalarDurationFn` (the
+    same arithmetic either way: ``abs`` is numpy's on arrays)."""
+    t2 = dur(abs(vel))
+    t1 = t2 if v0 == 0.0 else dur(abs(vel - v0))  # from rest both changes are |V|
     return t1 * (v0 + vel) / 2 + t2 * vel / 2, t1 + t2
 
 
@@ -108,12 +105,12 @@ def choose_cruise(
         k = int(np.where(ok, tot, np.inf).argmin())
         best = (float(tot[k]), float(grid[k]), max(float(tc[k]), 0.0))
     # stopping right away lands on the target
-    f0, t0 = _displacement_at(v0, 0.0, dur1)
+    f0, t0 = _displacement(v0, 0.0, dur1)
     if abs(dist - f0) <= 1e-9 * max(1.0, abs(dist)) and t0 < best[0]:
         best = (t0, 0.0, 0.0)
 
     def rem_of(vel: float) -> float:
-        return dist - _displacement_at(v0, vel, dur1)[0]
+        return dist - _displacement(v0, vel, dur1)[0]
 
     # no-cruise roots between grid points (skip the jumps of T at dv = 0)
     sgn = np.sign(rem)
@@ -124,7 +121,7 @@ def choose_cruise(
         root = brentq(rem_of, a, b, xtol=1e-14, rtol=1e-13)
         if abs(rem_of(root)) > 1e-7 * max(1.0, abs(dist)):
             continue
-        total = _displacement_at(v0, root, dur1)[1]
+        total = _displacement(v0, root, dur1)[1]
         if total < best[0]:
             best = (total, root, 0.0)
     if not math.isfinite(best[0]):
@@ -150,18 +147,18 @@ def stretch_cruise(
 
     def excess(scale: float) -> float:
         v = vel * scale
-        f, tt = _displacement_at(v0, v, dur1)
+        f, tt = _displacement(v0, v, dur1)
         tc = (dist - f) / v
         return tt + tc - total
 
     lo, hi = 1e-6, 1.0
     if excess(hi) >= 0.0:
-        return vel, max((dist - _displacement_at(v0, vel, dur1)[0]) / vel, 0.0)
+        return vel, max((dist - _displacement(v0, vel, dur1)[0]) / vel, 0.0)
     if excess(lo) < 0.0:
         lo = 1e-9
     scale = brentq(excess, lo, hi, xtol=1e-14, rtol=1e-13)
     v = vel * scale
-    f, _ = _displacement_at(v0, v, dur1)
+    f, _ = _displacement(v0, v, dur1)
     return v, max((dist - f) / v, 0.0)
 
 
