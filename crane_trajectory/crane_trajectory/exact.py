@@ -376,7 +376,8 @@ class PiecewiseMotion:
             a = np.array(acc)  # (motions, pieces, n)
             x0, v0 = np.array(start).T[:, :, None]
             shape = (len(acc), npieces + 1)
-        dpv, dqx = np.moveaxis(a @ basis(n).knot_weights, 2, 0)  # (motions, pieces) each
+        w = a @ basis(n).knot_weights  # (motions, pieces, 2)
+        dpv, dqx = w[:, :, 0], w[:, :, 1]  # (motions, pieces) each
         # the speed gained on each piece, and the displacement from a standing start
         v_knots = np.empty(shape)
         v_knots[:, :1] = v0

@@ -218,22 +218,31 @@ class JerkLimitedShape:
             r1_ab = r1_a + ja * b
             r0_ab = r0_a + (r1_a + 0.5 * ja * b) * b
             r1_h = r1_ab + r1_a
-            starts = [0.0, a, a + b, a + b + a, a + b + a + a, a + b + a + a + b]
-            jerk = [j, 0.0, -j, -j, 0.0, j]
-            r0 = [0.0, r0_a, r0_ab, 0.5, 1.0 - r0_ab, 1.0 - r0_a]
-            r1 = [0.0, r1_a, r1_ab, r1_h, r1_ab, r1_a]
-            r2 = [0.0, ja, ja, 0.0, -ja, -ja]
-            rise = [starts, jerk, r0, r1, r2]
+            ab = a + b
+            # plain list literals: a design is made for every kappa the sweeps try
             if b == 0.0:  # no constant-acceleration pieces
-                rise = [[c[0], c[2], c[3], c[5]] for c in rise]
-            starts, jerk, r0, r1, r2 = rise
+                starts = [0.0, ab, ab + a, ab + a + a + b]
+                rise = ([j, -j, -j, j], [0.0, r0_ab, 0.5, 1.0 - r0_a], [0.0, r1_ab, r1_h, r1_a])
+                r2 = [0.0, ja, 0.0, -ja]
+            else:
+                starts = [0.0, a, ab, ab + a, ab + a + a, ab + a + a + b]
+                rise = (
+                    [j, 0.0, -j, -j, 0.0, j],
+                    [0.0, r0_a, r0_ab, 0.5, 1.0 - r0_ab, 1.0 - r0_a],
+                    [0.0, r1_a, r1_ab, r1_h, r1_ab, r1_a],
+                )
+                r2 = [0.0, ja, ja, 0.0, -ja, -ja]
+            jerk, r0, r1 = rise
             fall = ([-x for x in jerk], [1.0 - x for x in r0], [-x for x in r1], [-x for x in r2])
-            rise_cols = (jerk, r0, r1, r2)
-            hold = ([0.0], [1.0], [0.0], [0.0])
             got = (
                 starts,
-                tuple(x + h + y for x, h, y in zip(rise_cols, hold, fall, strict=True)),
-                tuple(x + y for x, y in zip(rise_cols, fall, strict=True)),
+                (
+                    jerk + [0.0] + fall[0],
+                    r0 + [1.0] + fall[1],
+                    r1 + [0.0] + fall[2],
+                    r2 + [0.0] + fall[3],
+                ),
+                (jerk + fall[0], r0 + fall[1], r1 + fall[2], r2 + fall[3]),
             )
             object.__setattr__(self, "_pieces", got)
         return got
