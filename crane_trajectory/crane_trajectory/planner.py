@@ -102,6 +102,8 @@ __all__ = [
 ]
 
 ROBUST = ("none", "zv", "zvd")
+# sample points of _Axis.hoist_guess, as fractions of a change
+_GUESS_SAMPLES = np.linspace(0.0, 1.0, 33)
 _INF = math.inf
 
 
@@ -857,6 +859,7 @@ class _Axis:
             return self.setup()
         self._cache = {}
         self._secant: dict[int, tuple[float, float]] = {}  # idx -> (kappa, got / want)
+        self.fall_rate: dict[int, float] = {}  # idx -> d(gain)/d(fall delay) [m/s^2]
         if self.kappa == [1.0, 1.0] and peak > 0.0:
             # first guess of the nonlinear gain: the hold accelerates at g tan(phi)
             self.kappa = [peak / math.tan(peak)] * 2
@@ -939,6 +942,44 @@ class _Axis:
         for k, t0 in enumerate((t_first, t_second)):
             rope = float(hoist.evaluate(np.array([t0]))[0][0])
             self.taps[k] = _taps(self.inp.robust, rope, g)
+
+    def hoist_guess(self, rope_nodes: _RopeNodes) -> None:
+        r"""Refine the first guess of kappa for a moving rope (before the first sweep).
+
+        By parts (the angle and its rate vanish at both ends of a change), the linear
+        model of :mod:`crane_trajectory.exact` gains
+        :math:`\int(2\dot\ell\dot\varphi + \ell\ddot\varphi + g\varphi)\,dt
+        = \int(g - \ddot\ell)\varphi\,dt` (contract angle): the rope's acceleration
+        takes :math:`r = \int\ddot\ell\varphi / (g\int\varphi)` of the gain, and kappa
+        becomes :math:`\kappa/(1 - r\kappa)`. ``r`` is summed over 33 samples of the
+        first-guess design at the change's planned place (:math:`\ddot\ell` is piecewise
+        linear: interpolated exactly); a few percent of ``r`` would do. 35 m -> 20 m during
+        travel: ``r = -6.0e-3``; kappa starts 2e-4 off instead of 5.7e-3, and the plan
+        takes 3 sweeps instead of 5.
+        """
+        g = self.inp.crane.gravity
+        t_second = self.duration_at(abs(self.vel - self.start.velocity)) + self.cruise
+        rope_t, rope_acc = rope_nodes.breaks, rope_nodes.layer[4]
+        for k, (dv, t0) in enumerate(zip(self.targets(), (0.0, t_second), strict=True)):
+            if dv == 0.0 or t0 >= rope_t[-1]:  # no change, or the rope is still by then
+                continue
+            des = self._design(k, dv)
+            taps = self.taps[k]
+            tau = _GUESS_SAMPLES * (des.duration + taps[-1][1])
+            pieces = des.cubic_pieces
+            if pieces is not None:  # the cubic pieces at once: (starts, jerk, r, r', r'')
+                tab = np.array(pieces)
+            u = np.zeros_like(tau)
+            for w, d in taps:
+                if pieces is None:  # harmonic law
+                    u += w * des.unit(tau - d)[0]
+                    continue
+                x = np.clip(tau - d, 0.0, des.duration)
+                st, jerk, r0, r1, r2 = tab[:, np.searchsorted(tab[0], x, side="right") - 1]
+                x -= st
+                u += w * (r0 + (r1 + (0.5 * r2 + jerk * x / 6.0) * x) * x)
+            r = float(np.interp(t0 + tau, rope_t, rope_acc) @ u) / (g * float(u.sum()))
+            self.kappa[k] /= 1.0 - r * self.kappa[k]
 
     def assemble(self) -> None:
         if not self.moving:
@@ -1067,13 +1108,14 @@ class _Axis:
     def _kappa_slope(self, idx: int, ch: SpeedChange, ratio: float, miss: float) -> float:
         """d(speed gained) / d(kappa) of change ``idx`` [m/s] for the next sweep's kappa.
 
-        Without a hold: in proportion to kappa. With one, the model is that the hold
-        accelerates at exactly g tan(phi_p), so the speed gained grows like
-        ``want tan(phi_p) / phi_p`` with kappa; hoisting bends that by a few percent, which
-        the model alone pays for with one sweep per ~1.8 digits (6 sweeps for 35 m -> 20 m).
-        The secant through the last two sweeps measures it; it is used when it agrees with
-        the model within a factor 2 (5 sweeps). On changes without a hold (two coupled
-        axes) the secant cost a sweep, so it is not used there.
+        Without a hold: in proportion to kappa. With one, kappa lengthens the hold (the
+        fall starts later): the hold accelerates at exactly g tan(phi_p), so the speed
+        gained grows like ``want tan(phi_p) / phi_p`` with kappa, plus, when the rope
+        moves, the change of the fall's gain with its delay (:attr:`fall_rate`, measured on
+        the sweep's nodes by :meth:`Planner._fall_rates`). The secant through the last two
+        sweeps measures what is left; it is used when it agrees with the model within a
+        factor 2. On changes without a hold (two coupled axes) the secant cost a sweep, so
+        it is not used there.
         """
         want = ch.v_after - ch.v_before
         got = want - miss
@@ -1081,7 +1123,10 @@ class _Axis:
         if ch.design.hold <= 0.0:
             return want / ratio / k_now  # = got / kappa
         pk = ch.design.peak
-        slope = want * math.tan(pk) / pk
+        # kappa lengthens the hold by |dv| / (g phi_p) per unit: the hold gains g tan(phi_p)
+        # for the extra time and the later fall meets a different rope (fall_rate)
+        g = self.inp.crane.gravity
+        slope = want * math.tan(pk) / pk + self.fall_rate.get(idx, 0.0) * abs(want) / (g * pk)
         prev = self._secant.get(idx)
         self._secant[idx] = (k_now, got / want)
         if prev is not None and abs(miss) > 1e-12 * abs(want):
@@ -1244,6 +1289,8 @@ class Planner:
             for ax in axes.values():
                 if ax.moving:
                     ax.set_taps(hoist)
+                    if _round == 0 and rope_nodes.moving:
+                        ax.hoist_guess(rope_nodes)
             motions, iters = self._exact_loop(axes, rope_nodes, inp)
             total_iter += iters
             ok = self._verify(axes, motions, inp)
@@ -1409,6 +1456,8 @@ class Planner:
             for ax in axes.values():
                 ax.assemble()
             motions = self._build(axes, rope_nodes, inp)
+            if rope_nodes.moving:
+                self._fall_rates(axes)
             err = max(ax.correct(motions[n], self.tolerance) for n, ax in axes.items())
             if err < self.tolerance:
                 return motions, it
@@ -1416,6 +1465,36 @@ class Planner:
             Result.ErrorNumerical,
             f"the exact plan did not converge in {self.max_iterations} sweeps",
         )
+
+    def _fall_rates(self, axes: dict[str, _Axis]) -> None:
+        r"""For every change with a hold, how its speed gain moves when its fall starts later
+        [m/s^2], from the last sweep's nodes (hoisting only: with a still rope it is zero).
+
+        Delaying the fall by :math:`h` shifts the angles but not the rope, so with
+        :math:`\ddot x = -(g\sin\alpha + 2\dot\ell\dot\alpha + \ell\ddot\alpha)/\cos\alpha`
+        (one sway plane; the other plane's coupling is left out of this slope)
+
+        .. math::
+
+            \frac{d}{dh}\int_{fall}\ddot x\,dt = -\int_{fall}
+                \frac{\dot\ell\ddot\alpha + 2\ddot\ell\dot\alpha}{\cos\alpha}\,dt .
+        """
+        vals = self._last
+        mid = vals["mid"].tolist()
+        half = vals["half"]
+        rate, acc = vals["rope_rate"], vals["rope_acc"]
+        weights = exact.basis(self.nodes).knot_weights[:, 0]  # node values -> integral in s
+        for name, key in (("trolley", "alpha"), ("gantry", "beta")):
+            ax = axes[name]
+            holds = [(k, ch) for k, ch in zip(ax._kidx, ax.changes, strict=True) if ch.design.hold]
+            if not holds:
+                continue
+            ang, ang_d, ang_dd = vals[key]
+            f = (rate * ang_dd + 2.0 * acc * ang_d) / np.cos(ang)
+            for idx, ch in holds:
+                fall = ch.start + ch.design.shape.duration + ch.design.hold
+                i0, i1 = bisect.bisect_right(mid, fall), bisect.bisect_left(mid, ch.end)
+                ax.fall_rate[idx] = -float(((f[i0:i1] @ weights) * half[i0:i1]).sum())
 
     def _build(
         self, axes: dict[str, _Axis], rope_nodes: _RopeNodes, inp: MoveInput

@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from crane_trajectory import planner as planner_mod
 from crane_trajectory.planner import (
     AxisLimits,
     AxisState,
@@ -211,6 +212,66 @@ def test_hoisting_during_travel_keeps_the_sign(l0: float, l1: float) -> None:
     assert np.abs(d["rope_accel"]).max() <= HOIST.max_accel * (1 + 1e-12)
     # the hoist overlaps the speed changes (the case the design has to cover)
     assert tr.hoist.duration > tr.axes["trolley"].changes[0].duration
+
+
+def _spy_plan(monkeypatch: pytest.MonkeyPatch, inp: MoveInput) -> tuple[Trajectory, dict]:
+    """Plan ``inp``; return the plan and the planner's working state (first-guess kappas
+    before and after :meth:`_Axis.hoist_guess`, and the arguments of the exact loop)."""
+    seen: dict = {"guess": []}
+    guess, loop = planner_mod._Axis.hoist_guess, planner_mod.Planner._exact_loop
+
+    def spy_guess(self, rope_nodes):
+        before = list(self.kappa)
+        guess(self, rope_nodes)
+        seen["guess"].append((self, before, list(self.kappa)))
+
+    def spy_loop(self, axes, rope_nodes, inp):
+        seen["loop"] = (self, axes, rope_nodes, inp)
+        return loop(self, axes, rope_nodes, inp)
+
+    monkeypatch.setattr(planner_mod._Axis, "hoist_guess", spy_guess)
+    monkeypatch.setattr(planner_mod.Planner, "_exact_loop", spy_loop)
+    return plan(inp), seen
+
+
+@pytest.mark.parametrize(("l0", "l1"), [(35.0, 20.0), (20.0, 45.0), (40.0, 5.0)])
+def test_hoist_first_guess_of_kappa(monkeypatch: pytest.MonkeyPatch, l0: float, l1: float) -> None:
+    """The rope's acceleration takes about 0.6 % of the first change's gain (the linear term
+    of _Axis.hoist_guess); with it the first guess is as close as the hold model's own
+    error (a few 1e-4), and the plan needs 3 sweeps (5 without it)."""
+    inp = move(trolley=AxisState(-15.0), trolley_target=35.0, rope_length=l0, rope_target=l1)
+    tr, seen = _spy_plan(monkeypatch, inp)
+    ((ax, plain, guess),) = seen["guess"]
+    final = ax.kappa  # converged in place by the sweeps
+    assert abs(plain[0] / final[0] - 1.0) > 3e-3
+    assert abs(guess[0] / final[0] - 1.0) < 6e-4
+    assert tr.iterations <= 3
+
+
+def test_fall_rate_is_the_gain_slope_of_the_hold(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The hoist-aware slope of _Axis._kappa_slope against a central difference of the
+    exact speed gain in kappa (the hold, then a later fall, meet a different rope)."""
+    inp = move(trolley=AxisState(-15.0), trolley_target=35.0, rope_length=35.0, rope_target=20.0)
+    _, seen = _spy_plan(monkeypatch, inp)
+    planner, axes, rope_nodes, inp = seen["loop"]
+    ax = axes["trolley"]
+
+    def gain(kappa: float) -> tuple[float, planner_mod.SpeedChange]:
+        ax.kappa[0] = kappa
+        ax.assemble()
+        motion = planner._build(axes, rope_nodes, inp)["trolley"]
+        ch = ax.changes[0]
+        return motion.knot(ch.end)[1] - motion.knot(ch.start)[1], ch
+
+    k, dk = ax.kappa[0], 1e-5
+    numeric = (gain(k + dk)[0] - gain(k - dk)[0]) / (2.0 * dk)
+    ch = gain(k)[1]
+    planner._fall_rates(axes)
+    want, peak, g = ch.v_after - ch.v_before, ch.design.peak, inp.crane.gravity
+    hold_only = want * math.tan(peak) / peak
+    slope = hold_only + ax.fall_rate[0] * abs(want) / (g * peak)
+    assert slope == pytest.approx(numeric, rel=1e-7)
+    assert abs(hold_only / numeric - 1.0) > 1e-2  # the hold model alone is 1.7 % off
 
 
 def test_two_axes_synchronized_or_each_at_its_limits() -> None:
