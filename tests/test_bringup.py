@@ -95,9 +95,15 @@ def test_live_bag_holds_every_topic_readable_by_rosbags_and_mcap(paper000):
     by_mcap = _counts_mcap(bag)
     assert EXPECTED_TOPICS <= set(by_rosbags)
     assert {t: by_mcap[t] for t in EXPECTED_TOPICS} == {t: by_rosbags[t] for t in EXPECTED_TOPICS}
-    # 30 s at 100 Hz: one message per step on every control topic.
-    for topic in EXPECTED_TOPICS:
-        assert 3001 <= by_rosbags[topic] <= 3002, topic
+    _assert_one_message_per_step(by_rosbags)
+
+
+def _assert_one_message_per_step(counts: dict[str, int]) -> None:
+    """30 s at 100 Hz: one message per step, t = 0 .. 30 s, on every control topic (the plant
+    holds at the end, pause_at); the joystick of the step after the last may be out."""
+    for topic in EXPECTED_TOPICS - {"/crane/joystick"}:
+        assert counts[topic] == 3001, (topic, counts[topic])
+    assert 3001 <= counts["/crane/joystick"] <= 3002
 
 
 def test_summary_and_report_metrics_are_within_bounds(paper000, tmp_path):

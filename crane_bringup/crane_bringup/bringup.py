@@ -203,6 +203,9 @@ def run_graph(
                 fault = fault_stop(player, lambda pred, wall: spin_until(pred, wall, "stopping"))
                 failure += f"\n{format_fault_stop(fault)}"
             return RunOutcome(EXIT_FAILED, None, failure, player.log.goals, fault)
+        # The plant holds at the scenario's end (pause_at); its last step is complete once
+        # the drive has answered it. Then the plant is paused for good.
+        spin_until(player.last_step_answered, 5.0, "finishing")
         paused = player.pause_plant()
         spin_until(paused.done, 5.0, "finishing")
         metrics = run_metrics(_arrays(player.log), scenario.phases(), goals_by_time(scenario))

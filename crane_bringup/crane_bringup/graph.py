@@ -51,6 +51,8 @@ def scenario_settings(scenario: Scenario, lockstep: bool) -> dict[str, dict[str,
             "clock_mode": "lockstep" if lockstep else "real_time",
             "publish_rate": rate,
             "paused": True,  # bringup unpauses once the graph is connected
+            # the run ends on its last step however late bringup's own pause lands
+            "pause_at": float(scenario.duration),
             **initial,
         },
         "shaper": {

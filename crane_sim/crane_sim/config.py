@@ -84,6 +84,15 @@ NODE_SPECS: tuple[ParamSpec, ...] = (
         10.0,
     ),
     ParamSpec("paused", False, "hold the simulation (no stepping, nothing published)"),
+    ParamSpec(
+        "pause_at",
+        0.0,
+        "simulated time at which the plant stops stepping once it has published that step "
+        "(0: never; a later value, or 0, resumes); bringup sets the scenario's end",
+        "s",
+        0.0,
+        1e9,
+    ),
     ParamSpec("initial.trolley_position", 0.0, "trolley position at start", "m"),
     ParamSpec("initial.gantry_position", 0.0, "gantry position at start", "m"),
     ParamSpec("initial.rope_length", 10.0, "rope length at start", "m", 0.1, 500.0),

@@ -19,7 +19,10 @@ quick stop on their own ramps (:mod:`crane_sim.quick_stop`), never the last forc
 lockstep the plant then steps on its own at ``FREE_RUN_FACTOR`` x real time so that the stop
 plays out; a force for the current step resumes lockstep.
 
-While ``paused`` is true nothing is stepped (bringup unpauses once the graph is connected).
+While ``paused`` is true nothing is stepped (bringup unpauses once the graph is connected);
+in lockstep a force that answers the current step while paused is kept, and the step is taken
+on unpause. With ``pause_at`` > 0 the plant also holds once it has published the step at that
+simulated time, so a run ends on the same step whatever the wall clock does.
 A NaN, infinite or out-of-range force is never applied: the last valid one is held and the
 rejection counted and reported on /diagnostics.
 """
@@ -73,6 +76,9 @@ class PlantNode(Node):
         self.drive_lost_events = 0
         self.late_steps = 0  # real time: steps without a valid force by the next tick
         self.forces_received = 0  # valid or not
+        self._held = False  # lockstep: the current step was answered while holding
+        self._paused = True
+        self._at_end = False  # the step at pause_at is published: hold there
         self._gate = ValidatedParameters(
             self, crane_desc.SPECS + sim_specs() + NODE_SPECS, self._build, self._commit
         )
@@ -126,7 +132,11 @@ class PlantNode(Node):
         self._params = params
         if hasattr(self, "_barrier"):
             self._barrier.timeout_s = values["lockstep_timeout"]
+        was_holding = self._holding
         self._paused = values["paused"]
+        self._pause_at = values["pause_at"]
+        now = self._plant.time if self._plant.steps else -math.inf
+        self._at_end = 0.0 < self._pause_at <= now + 1e-9
         self._mode = values["clock_mode"]
         self._dt_control = 1.0 / values["publish_rate"]
         self._clock_every = max(1, round(values["publish_rate"] / values["clock_rate"]))
@@ -136,6 +146,14 @@ class PlantNode(Node):
             self._rt_timer.timer_period_ns = round(
                 1e9 * self._dt_control / values["real_time_factor"]
             )
+        if was_holding and not self._holding and self._held:
+            self._held = False
+            self._advance_and_publish()  # the step its force answered while holding
+
+    @property
+    def _holding(self) -> bool:
+        """Not stepping: paused, or at pause_at."""
+        return self._paused or self._at_end
 
     # --- stepping ---------------------------------------------------------------------
     def _on_force(self, msg: DriveForce) -> None:
@@ -157,10 +175,13 @@ class PlantNode(Node):
             return  # a drive coming back answers an old step; lockstep resumes on the current
         # A rejected force still answers its step: the plant holds the last valid force.
         for _step in self._barrier.offer("force", stamp, msg, wall_now()):
+            if self._holding:
+                self._held = True  # answered: taken when no longer holding
+                continue
             self._advance_and_publish()
 
     def _on_lockstep_watch(self) -> None:
-        if self._mode != "lockstep" or self._paused:
+        if self._mode != "lockstep" or self._holding:
             return
         if self._published_ns is None:
             self._publish()  # first step after start or unpause
@@ -176,7 +197,7 @@ class PlantNode(Node):
                 self._advance_and_publish()
 
     def _on_rt_tick(self) -> None:
-        if self._mode == "real_time" and not self._paused:
+        if self._mode == "real_time" and not self._holding:
             # A real-time step whose force has not come by the next tick missed its deadline
             # (the drive then applies the previous step's force for one more period).
             if self._published_ns is not None and self._force_time is not None:
@@ -247,6 +268,9 @@ class PlantNode(Node):
             self._barrier.open(ns, wall_now())
         if self.steps % max(1, round(0.1 / self._dt_control)) == 0:
             self._marker_pub.publish(self._markers(out, clock.clock))
+        if 0.0 < self._pause_at <= out.time + 1e-9 and not self._at_end:
+            self._at_end = True
+            self.get_logger().info(f"holding at t={out.time:.3f} s (pause_at)")
 
     def _markers(self, out: PlantOutput, stamp) -> MarkerArray:
         height = self.crane.rope_max + 5.0  # suspension point above the rail level [m]
@@ -289,6 +313,7 @@ class PlantNode(Node):
 
     def _report(self):
         values = {**self.counters(), "clock_mode": self._mode, "paused": self._paused}
+        values["at_pause_at"] = self._at_end
         if self._plant is not None:
             values["sim_time_s"] = f"{self._plant.time:.3f}"
         if self._quick_stop is not None:
@@ -299,7 +324,8 @@ class PlantNode(Node):
             return WARN, "lockstep steps timed out waiting for the drive force", values
         if self._plant is None:
             return ERROR, "no plant", values
-        return OK, "running" if not self._paused else "paused", values
+        state = "paused" if self._paused else "holding at pause_at" if self._at_end else "running"
+        return OK, state, values
 
 
 def main(args: list[str] | None = None) -> None:

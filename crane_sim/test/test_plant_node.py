@@ -99,6 +99,49 @@ def test_lockstep_runs_are_identical_and_advance_one_period_per_force(ros_contex
     assert min(s.trolley_angle for s in sway1[:100]) < -0.005
 
 
+def test_lockstep_plant_holds_at_pause_at_and_when_paused(ros_context, spin_until):
+    """pause_at ends a run on the step at that time, and paused holds a running lockstep
+    plant too (it used to step on every force); both resume one period on, no step lost.
+
+    "Holds" is checked as: the plant has the force for its last step, and for 0.3 s more of
+    spinning it takes no further step.
+    """
+    overrides = [Parameter("paused", value=True), Parameter("pause_at", value=0.5)]
+    plant = PlantNode(context=ros_context, parameter_overrides=overrides)
+    driver = Driver(ros_context, lambda k: 1000.0)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(plant)
+    executor.add_node(driver)
+
+    def holds() -> bool:
+        answered = spin_until(executor, lambda: plant.forces_received >= plant.steps + 1, 10.0)
+        steps = plant.steps
+        return answered and not spin_until(executor, lambda: plant.steps > steps, 0.3)
+
+    try:
+        assert spin_until(executor, lambda: driver.pub.get_subscription_count() > 0, 10.0)
+        plant.set_parameters([Parameter("paused", value=False)])
+        assert spin_until(executor, lambda: plant.steps >= 50, 30.0)
+        assert holds()
+        assert plant.steps == 50 and len(driver.states) == 51  # t = 0.00 .. 0.50
+        assert driver.states[-1].header.stamp.nanosec == 500_000_000
+        plant.set_parameters([Parameter("pause_at", value=0.0)])  # 0: never; resumes
+        assert spin_until(executor, lambda: plant.steps >= 80, 30.0)
+        plant.set_parameters([Parameter("paused", value=True)])
+        assert holds()
+        held = plant.steps
+        plant.set_parameters([Parameter("paused", value=False)])
+        assert spin_until(executor, lambda: len(driver.states) >= held + 20, 30.0)
+    finally:
+        executor.shutdown()
+        plant.destroy_node()
+        driver.destroy_node()
+    stamps = [stamp_ns(s.header.stamp) for s in driver.states]
+    assert [b - a for a, b in zip(stamps, stamps[1:], strict=False)] == [10_000_000] * (
+        len(stamps) - 1
+    )
+
+
 def test_nan_and_out_of_range_forces_are_not_applied(ros_context, spin_until):
     bad = {10: math.nan, 11: math.inf, 12: 1e9}
     states, _, counters = _run_lockstep(ros_context, spin_until, 60, lambda k: bad.get(k, 0.0))
