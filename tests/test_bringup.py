@@ -249,6 +249,43 @@ def test_a_node_killed_mid_move_is_named_and_the_crane_stops(
         assert stop["trolley_position_m"] == pytest.approx(25.0, abs=0.01)
 
 
+def test_a_recorder_stalled_for_a_second_loses_nothing(tmp_path, ros_context, spin_until):
+    """The recorder is outside the lockstep ring: stopped (SIGSTOP) for 1 s while the ring
+    steps at full speed (~400 steps/s), it still gets every message, because the publishers
+    keep 1000 (CONTROL_PUB_QOS; with 100 it lost about 280 of each topic's 3001)."""
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+
+    from crane_common.ros import CONTROL_QOS
+    from crane_interfaces.msg import TrolleyState
+
+    bag = tmp_path / "bag"
+    proc, pids = _start_bringup(tmp_path, "--record", str(bag))
+    node = Node("stall_watch", context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    seen = [0]
+    node.create_subscription(
+        TrolleyState,
+        "/crane/trolley_state",
+        lambda m: seen.__setitem__(0, seen[0] + 1),
+        CONTROL_QOS,
+    )
+    try:
+        assert spin_until(executor, lambda: seen[0] > 200, 60.0), "the ring never stepped"
+        os.kill(pids["recorder"], signal.SIGSTOP)
+        try:
+            time.sleep(1.0)  # the injected fault is a 1 s stall: a fixed length, not a wait
+        finally:
+            os.kill(pids["recorder"], signal.SIGCONT)
+        out, err = proc.communicate(timeout=200)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+    assert proc.returncode == 0, out + err
+    _assert_one_message_per_step(_counts_rosbags(bag))
+
+
 def test_recorder_killed_with_sigkill_leaves_a_readable_bag(tmp_path):
     bag = tmp_path / "bag"
     proc, pids = _start_bringup(tmp_path, "--record", str(bag))

@@ -55,7 +55,7 @@ def _play(args) -> int:
     from rosgraph_msgs.msg import Clock
 
     from crane_bringup.recorder_node import _message_class
-    from crane_common.ros import CONTROL_QOS
+    from crane_common.ros import CONTROL_PUB_QOS
 
     if not args.rate > 0:
         raise BagError(f"--rate must be > 0, got {args.rate}")
@@ -65,7 +65,7 @@ def _play(args) -> int:
     rclpy.init()
     node = Node("crane_bag_play")
     pubs = {}
-    clock_pub = node.create_publisher(Clock, "/clock", CONTROL_QOS) if args.clock else None
+    clock_pub = node.create_publisher(Clock, "/clock", CONTROL_PUB_QOS) if args.clock else None
     try:
         t0_bag = messages[0].log_time_ns
         t0_wall = time.monotonic()
@@ -78,7 +78,7 @@ def _play(args) -> int:
             pub = pubs.get(topic)
             if pub is None:
                 pub = pubs[topic] = node.create_publisher(
-                    _message_class(m.msgtype), topic, CONTROL_QOS
+                    _message_class(m.msgtype), topic, CONTROL_PUB_QOS
                 )
             due = t0_wall + (m.log_time_ns - t0_bag) / 1e9 / args.rate
             delay = due - time.monotonic()

@@ -32,7 +32,7 @@ from crane_bringup.scenario import (
     Scenario,
     TimelineCursor,
 )
-from crane_common.ros import ACTION_SERVICE_QOS, CONTROL_QOS, wall_timer
+from crane_common.ros import ACTION_SERVICE_QOS, CONTROL_PUB_QOS, CONTROL_QOS, wall_timer
 from crane_common.stamps import NS_PER_S, stamp_ns
 from crane_interfaces.action import MoveTo
 from crane_interfaces.msg import DriveForce, JoystickCommand, SwayAngle, TrolleyState
@@ -81,7 +81,7 @@ class ScenarioPlayer(Node):
         self._held_stamp = None
         self._ahead_ns: int | None = None  # stamp of the next step's joystick, sent ahead
         self._period_ns = round(NS_PER_S / scenario.control_rate)
-        self._joy_pub = self.create_publisher(JoystickCommand, "joystick", CONTROL_QOS)
+        self._joy_pub = self.create_publisher(JoystickCommand, "joystick", CONTROL_PUB_QOS)
         self.create_subscription(TrolleyState, "trolley_state", self._on_state, CONTROL_QOS)
         self.create_subscription(SwayAngle, "sway_angle", self._on_sway, CONTROL_QOS)
         self.create_subscription(DriveForce, "drive_force", self._on_force, CONTROL_QOS)

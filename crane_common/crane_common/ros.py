@@ -27,12 +27,22 @@ T = TypeVar("T")
 # TRANSIENT_LOCAL: DDS matches a publisher to each subscriber a little after the graph shows
 # both, and a step published in between would be lost; with a short history a late-matched
 # stage still gets it (older history is recognized by its stamp and dropped as late).
-# Depth 100: a stage that is not in the lockstep ring (the recorder, a user's tools) may fall
-# behind the ring by that many steps before the publisher's history overwrites a message.
+# Depth 100 for subscriptions: a stage keeps at most that many unread steps.
 CONTROL_QOS = QoSProfile(
     depth=100,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+
+# The control-path publishers keep a deeper history. A reliable reader that falls behind by
+# more than the writer's history loses messages (KEEP_LAST drops the oldest even when a
+# reader has not acknowledged it), and the recorder (and a user's tools) are outside the
+# lockstep ring, which runs at ~450 steps/s. Measured on paper-000: a recorder stopped for
+# 1 s lost ~280 of every topic's 3001 messages with a history of 100, none with 1000 (2 s).
+CONTROL_PUB_QOS = QoSProfile(
+    depth=1000,
+    reliability=CONTROL_QOS.reliability,
+    durability=CONTROL_QOS.durability,
 )
 
 # The MoveTo action's services (server side, and our clients): deep queues, so that a burst

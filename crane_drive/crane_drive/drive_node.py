@@ -21,6 +21,7 @@ from rclpy.node import Node
 from crane_common import crane as crane_desc
 from crane_common.lockstep import StepBarrier
 from crane_common.ros import (
+    CONTROL_PUB_QOS,
     CONTROL_QOS,
     WARN,
     WATCH_PERIOD_S,
@@ -74,7 +75,7 @@ class DriveNode(Node):
         values = self._gate.values
         required = {"state", "shaper", "trajectory"} if values["lockstep"] else {"state"}
         self._barrier = StepBarrier(required, values["lockstep_timeout"])
-        self._pub = self.create_publisher(DriveForce, "drive_force", CONTROL_QOS)
+        self._pub = self.create_publisher(DriveForce, "drive_force", CONTROL_PUB_QOS)
         self.create_subscription(TrolleyState, "trolley_state", self._on_state, CONTROL_QOS)
         for name in SOURCES:
             self.create_subscription(

@@ -20,6 +20,7 @@ from sensor_msgs.msg import Joy
 from crane_common import crane as crane_desc
 from crane_common.lockstep import StepBarrier
 from crane_common.ros import (
+    CONTROL_PUB_QOS,
     CONTROL_QOS,
     OK,
     WARN,
@@ -55,7 +56,7 @@ class ShaperNode(Node):
         required = {"state", "joystick"} if self._lockstep else {"state"}
         self._barrier = StepBarrier(required, values["lockstep_timeout"])
         self._pub = self.create_publisher(
-            VelocityReference, "shaper/velocity_reference", CONTROL_QOS
+            VelocityReference, "shaper/velocity_reference", CONTROL_PUB_QOS
         )
         self.create_subscription(TrolleyState, "trolley_state", self._on_state, CONTROL_QOS)
         self.create_subscription(JoystickCommand, "joystick", self._on_joystick, CONTROL_QOS)

@@ -40,6 +40,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 from crane_common import crane as crane_desc
 from crane_common.lockstep import StepBarrier
 from crane_common.ros import (
+    CONTROL_PUB_QOS,
     CONTROL_QOS,
     ERROR,
     OK,
@@ -84,9 +85,9 @@ class PlantNode(Node):
         )
         values = self._gate.values
         self._barrier = StepBarrier({"force"}, values["lockstep_timeout"])
-        self._state_pub = self.create_publisher(TrolleyState, "trolley_state", CONTROL_QOS)
-        self._sway_pub = self.create_publisher(SwayAngle, "sway_angle", CONTROL_QOS)
-        self._clock_pub = self.create_publisher(Clock, "/clock", CONTROL_QOS)
+        self._state_pub = self.create_publisher(TrolleyState, "trolley_state", CONTROL_PUB_QOS)
+        self._sway_pub = self.create_publisher(SwayAngle, "sway_angle", CONTROL_PUB_QOS)
+        self._clock_pub = self.create_publisher(Clock, "/clock", CONTROL_PUB_QOS)
         self._marker_pub = self.create_publisher(MarkerArray, "markers", 1)
         self.create_subscription(DriveForce, "drive_force", self._on_force, CONTROL_QOS)
         self._published_ns: int | None = None  # stamp of the step awaiting its force

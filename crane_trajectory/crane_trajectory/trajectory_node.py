@@ -27,6 +27,7 @@ from crane_common import crane as crane_desc
 from crane_common.lockstep import StepBarrier
 from crane_common.ros import (
     ACTION_SERVICE_QOS,
+    CONTROL_PUB_QOS,
     CONTROL_QOS,
     OK,
     WARN,
@@ -59,7 +60,7 @@ class TrajectoryNode(Node):
         required = {"state", "sway", "joystick"} if values["lockstep"] else {"state", "sway"}
         self._barrier = StepBarrier(required, values["lockstep_timeout"])
         self._pub = self.create_publisher(
-            VelocityReference, "trajectory/velocity_reference", CONTROL_QOS
+            VelocityReference, "trajectory/velocity_reference", CONTROL_PUB_QOS
         )
         self.create_subscription(
             TrolleyState, "trolley_state", lambda m: self._offer("state", m), CONTROL_QOS
