@@ -190,11 +190,18 @@ def _start_bringup(
     raise AssertionError(f"bringup ended early: {proc.wait()} {proc.stderr.read()}")
 
 
-@pytest.mark.parametrize("victim", ["plant", "shaper", "trajectory", "drive"])
+@pytest.mark.parametrize(
+    ("victim", "duration"),
+    [("plant", None), ("shaper", None), ("trajectory", None), ("drive", None), ("drive", "12")],
+)
 def test_a_node_killed_mid_move_is_named_and_the_crane_stops(
-    tmp_path, victim, ros_context, spin_until
+    tmp_path, victim, duration, ros_context, spin_until
 ):
-    """paper-001's 40 m move, each node SIGKILLed at cruise (2 m/s); see README Reliability."""
+    """paper-001's 40 m move, each node SIGKILLed at cruise (2 m/s); see README Reliability.
+
+    With ``--duration 12`` the scenario ends 2 to 3 s after the kill, before the crane can
+    be at rest: the stop still plays out (the plant's pause_at is lifted).
+    """
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
 
@@ -203,8 +210,9 @@ def test_a_node_killed_mid_move_is_named_and_the_crane_stops(
     from crane_interfaces.msg import TrolleyState
 
     bag, summary = tmp_path / "bag", tmp_path / "summary.json"
+    extra = ("--duration", duration) if duration else ()
     proc, pids = _start_bringup(
-        tmp_path, "--record", str(bag), "--json", str(summary), scenario="paper-001"
+        tmp_path, "--record", str(bag), "--json", str(summary), *extra, scenario="paper-001"
     )
     node = Node("kill_watch", context=ros_context)
     executor = SingleThreadedExecutor(context=ros_context)

@@ -157,7 +157,10 @@ class ScenarioPlayer(Node):
 
     def _set_plant_paused(self, paused: bool) -> Any:
         value = ParameterValue(type=ParameterType.PARAMETER_BOOL, bool_value=paused)
-        request = SetParameters.Request(parameters=[ParameterMsg(name="paused", value=value)])
+        return self._set_plant_parameter("paused", value)
+
+    def _set_plant_parameter(self, name: str, value: ParameterValue) -> Any:
+        request = SetParameters.Request(parameters=[ParameterMsg(name=name, value=value)])
         return self._plant_params.call_async(request)
 
     # --- every step -------------------------------------------------------------------
@@ -297,10 +300,14 @@ class ScenarioPlayer(Node):
 
         The operator lets go of the joystick (dead-man released), no more goals or cancels
         are sent (an answer from a dead server would never come), and the run goes on past
-        the scenario's end until bringup has seen the crane come to rest.
+        the scenario's end until bringup has seen the crane come to rest (the plant's
+        ``pause_at`` is lifted; a dead plant does not answer, and needs no answer).
         """
         self.fault = True
         self.done = False
+        # the plant would hold at the scenario's end (pause_at) with the crane still moving
+        never = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=0.0)
+        self._set_plant_parameter("pause_at", never)
         self._demand = JoystickAction(trolley=0.0, gantry=0.0, hoist=0.0, enable=False)
         held = self.lockstep and bool(self._pending)
         self._pending.clear()
