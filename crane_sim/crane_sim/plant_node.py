@@ -79,7 +79,7 @@ class PlantNode(Node):
         self.forces_received = 0  # valid or not
         self._held = False  # lockstep: the current step was answered while holding
         self._paused = True
-        self._at_end = False  # the step at pause_at is published: hold there
+        self._pause_at = 0.0
         self._gate = ValidatedParameters(
             self, crane_desc.SPECS + sim_specs() + NODE_SPECS, self._build, self._commit
         )
@@ -136,8 +136,6 @@ class PlantNode(Node):
         was_holding = self._holding
         self._paused = values["paused"]
         self._pause_at = values["pause_at"]
-        now = self._plant.time if self._plant.steps else -math.inf
-        self._at_end = 0.0 < self._pause_at <= now + 1e-9
         self._mode = values["clock_mode"]
         self._dt_control = 1.0 / values["publish_rate"]
         self._clock_every = max(1, round(values["publish_rate"] / values["clock_rate"]))
@@ -150,6 +148,11 @@ class PlantNode(Node):
         if was_holding and not self._holding and self._held:
             self._held = False
             self._advance_and_publish()  # the step its force answered while holding
+
+    @property
+    def _at_end(self) -> bool:
+        """The step at pause_at is published (the plant's time is that of its last step)."""
+        return self._plant is not None and 0.0 < self._pause_at <= self._plant.time + 1e-9
 
     @property
     def _holding(self) -> bool:
@@ -269,8 +272,7 @@ class PlantNode(Node):
             self._barrier.open(ns, wall_now())
         if self.steps % max(1, round(0.1 / self._dt_control)) == 0:
             self._marker_pub.publish(self._markers(out, clock.clock))
-        if 0.0 < self._pause_at <= out.time + 1e-9 and not self._at_end:
-            self._at_end = True
+        if self._at_end:  # once per hold: nothing is published while holding
             self.get_logger().info(f"holding at t={out.time:.3f} s (pause_at)")
 
     def _markers(self, out: PlantOutput, stamp) -> MarkerArray:
