@@ -146,11 +146,8 @@ class ScenarioPlayer(Node):
     def last_step_answered(self) -> bool:
         """Whether the drive's force for the last state step seen has come (the run's last
         step is then complete on every topic)."""
-        return (
-            bool(self.log.t)
-            and self._held_stamp is not None
-            and (stamp_ns(self._held_stamp) in self.log.trolley_force)
-        )
+        held = self._held_stamp  # the stamp of the last state logged
+        return held is not None and stamp_ns(held) in self.log.trolley_force
 
     def pause_plant(self) -> Any:
         return self._set_plant_paused(True)
