@@ -932,14 +932,16 @@ class _Axis:
         v0 = self.start.velocity
         return [self.vel - v0, -self.vel]
 
+    def _first_starts(self) -> tuple[float, float]:
+        """Start times [s] of the two changes in the linear model (before any sweep)."""
+        return 0.0, self.duration_at(abs(self.vel - self.start.velocity)) + self.cruise
+
     def set_taps(self, hoist: HoistProfile) -> None:
         """Tune the robust taps to the rope at each change's (first-guess) start."""
         if self.inp.robust == "none":
             return
         g = self.inp.crane.gravity
-        t_first = 0.0
-        t_second = self.duration_at(abs(self.vel - self.start.velocity)) + self.cruise
-        for k, t0 in enumerate((t_first, t_second)):
+        for k, t0 in enumerate(self._first_starts()):
             rope = float(hoist.evaluate(np.array([t0]))[0][0])
             self.taps[k] = _taps(self.inp.robust, rope, g)
 
@@ -958,9 +960,8 @@ class _Axis:
         takes 3 sweeps instead of 5.
         """
         g = self.inp.crane.gravity
-        t_second = self.duration_at(abs(self.vel - self.start.velocity)) + self.cruise
         rope_t, rope_acc = rope_nodes.breaks, rope_nodes.layer[4]
-        for k, (dv, t0) in enumerate(zip(self.targets(), (0.0, t_second), strict=True)):
+        for k, (dv, t0) in enumerate(zip(self.targets(), self._first_starts(), strict=True)):
             if dv == 0.0 or t0 >= rope_t[-1]:  # no change, or the rope is still by then
                 continue
             des = self._design(k, dv)
