@@ -190,6 +190,21 @@ def _start_bringup(
     raise AssertionError(f"bringup ended early: {proc.wait()} {proc.stderr.read()}")
 
 
+def _watch_states(ros_context, name: str, on_state):
+    """A node of the test's own on ``/crane/trolley_state``; returns it and its executor."""
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+
+    from crane_common.ros import CONTROL_QOS
+    from crane_interfaces.msg import TrolleyState
+
+    node = Node(name, context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    node.create_subscription(TrolleyState, "/crane/trolley_state", on_state, CONTROL_QOS)
+    return node, executor
+
+
 @pytest.mark.parametrize(
     ("victim", "duration"),
     [("plant", None), ("shaper", None), ("trajectory", None), ("drive", None), ("drive", "12")],
@@ -202,27 +217,16 @@ def test_a_node_killed_mid_move_is_named_and_the_crane_stops(
     With ``--duration 12`` the scenario ends 2 to 3 s after the kill, before the crane can
     be at rest: the stop still plays out (the plant's pause_at is lifted).
     """
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.node import Node
-
     from crane_bringup.supervisor import pid_alive
-    from crane_common.ros import CONTROL_QOS
-    from crane_interfaces.msg import TrolleyState
 
     bag, summary = tmp_path / "bag", tmp_path / "summary.json"
     extra = ("--duration", duration) if duration else ()
     proc, pids = _start_bringup(
         tmp_path, "--record", str(bag), "--json", str(summary), *extra, scenario="paper-001"
     )
-    node = Node("kill_watch", context=ros_context)
-    executor = SingleThreadedExecutor(context=ros_context)
-    executor.add_node(node)
     speed = [0.0]
-    node.create_subscription(
-        TrolleyState,
-        "/crane/trolley_state",
-        lambda m: speed.__setitem__(0, m.trolley_velocity),
-        CONTROL_QOS,
+    node, executor = _watch_states(
+        ros_context, "kill_watch", lambda m: speed.__setitem__(0, m.trolley_velocity)
     )
     try:
         # at cruise (2 m/s): the move is sway-free there; see the README for a kill while
@@ -261,23 +265,11 @@ def test_a_recorder_stalled_for_a_second_loses_nothing(tmp_path, ros_context, sp
     """The recorder is outside the lockstep ring: stopped (SIGSTOP) for 1 s while the ring
     steps at full speed (~400 steps/s), it still gets every message, because the publishers
     keep 1000 (CONTROL_PUB_QOS; with 100 it lost about 280 of each topic's 3001)."""
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.node import Node
-
-    from crane_common.ros import CONTROL_QOS
-    from crane_interfaces.msg import TrolleyState
-
     bag = tmp_path / "bag"
     proc, pids = _start_bringup(tmp_path, "--record", str(bag))
-    node = Node("stall_watch", context=ros_context)
-    executor = SingleThreadedExecutor(context=ros_context)
-    executor.add_node(node)
     seen = [0]
-    node.create_subscription(
-        TrolleyState,
-        "/crane/trolley_state",
-        lambda m: seen.__setitem__(0, seen[0] + 1),
-        CONTROL_QOS,
+    node, executor = _watch_states(
+        ros_context, "stall_watch", lambda m: seen.__setitem__(0, seen[0] + 1)
     )
     try:
         assert spin_until(executor, lambda: seen[0] > 200, 60.0), "the ring never stepped"
