@@ -36,6 +36,8 @@ def filled(msg_type: type, seed: int = 1) -> Any:
             )
         elif kind == "double":
             value = seed * 1000.0 + i + 0.125 * (i + 1)
+        elif kind == "uint8":
+            value = (seed + i) % 3
         elif kind == "boolean":
             value = True
         elif kind == "string":

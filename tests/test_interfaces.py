@@ -61,7 +61,14 @@ def test_contract_fields_exist():
             "rope_length",
             "rope_rate",
         },
-        "SwayAngle": {"trolley_angle", "trolley_rate", "gantry_angle", "gantry_rate"},
+        "SwayAngle": {
+            "trolley_angle",
+            "trolley_rate",
+            "gantry_angle",
+            "gantry_rate",
+            "status",
+            "age",
+        },
         "DriveForce": {"trolley", "gantry", "hoist_rate"},
         "VelocityReference": {
             "trolley_velocity",

@@ -34,6 +34,8 @@ CRANE_TOPICS: dict[str, str] = {
     "joystick": f"{INTERFACES}/msg/JoystickCommand",
     "trolley_state": f"{INTERFACES}/msg/TrolleyState",
     "sway_angle": f"{INTERFACES}/msg/SwayAngle",
+    "sway_angle_true": f"{INTERFACES}/msg/SwayAngle",
+    "sway_angle_estimate": f"{INTERFACES}/msg/SwayAngle",
     "drive_force": f"{INTERFACES}/msg/DriveForce",
     "shaper/velocity_reference": f"{INTERFACES}/msg/VelocityReference",
     "trajectory/velocity_reference": f"{INTERFACES}/msg/VelocityReference",

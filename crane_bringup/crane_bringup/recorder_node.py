@@ -36,6 +36,8 @@ _CONTROL = {
     "joystick",
     "trolley_state",
     "sway_angle",
+    "sway_angle_true",
+    "sway_angle_estimate",
     "drive_force",
     "shaper/velocity_reference",
     "trajectory/velocity_reference",

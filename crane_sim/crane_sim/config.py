@@ -28,6 +28,9 @@ def sim_specs() -> tuple[ParamSpec, ...]:
         if name in _SHARED or name == "rope_length":
             continue
         default = getattr(defaults, name)
+        if fs.kind == "str":
+            specs.append(ParamSpec(f"sim.{name}", default, fs.description, choices=fs.choices))
+            continue
         specs.append(
             ParamSpec(
                 f"sim.{name}",
@@ -38,7 +41,21 @@ def sim_specs() -> tuple[ParamSpec, ...]:
                 None if math.isinf(fs.high) else fs.high,
             )
         )
+    specs.append(PAYLOAD_FACTOR_SPEC)
     return tuple(specs)
+
+
+# Not a CraneParams field: the plant integrates crane.payload_mass times this factor, while
+# every other node keeps the nominal crane.payload_mass (a wrong model of the payload).
+PAYLOAD_FACTOR_SPEC = ParamSpec(
+    "sim.payload_mass_factor",
+    1.0,
+    "the true payload is crane.payload_mass times this factor (the other nodes keep the "
+    "nominal mass: a model error)",
+    "",
+    0.1,
+    10.0,
+)
 
 
 NODE_SPECS: tuple[ParamSpec, ...] = (
@@ -96,6 +113,14 @@ NODE_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("initial.trolley_position", 0.0, "trolley position at start", "m"),
     ParamSpec("initial.gantry_position", 0.0, "gantry position at start", "m"),
     ParamSpec("initial.rope_length", 10.0, "rope length at start", "m", 0.1, 500.0),
+    ParamSpec(
+        "initial.trolley_angle", 0.0, "sway angle in the x-z plane at start", "rad", -1.0, 1.0
+    ),
+    ParamSpec("initial.trolley_rate", 0.0, "its rate at start", "rad/s", -10.0, 10.0),
+    ParamSpec(
+        "initial.gantry_angle", 0.0, "sway angle in the y-z plane at start", "rad", -1.0, 1.0
+    ),
+    ParamSpec("initial.gantry_rate", 0.0, "its rate at start", "rad/s", -10.0, 10.0),
     ParamSpec("frame_id", "crane", "frame of the markers (z up, origin at the rail level)"),
     EXECUTOR_SPEC,
 )
@@ -106,7 +131,18 @@ def build_params(values: dict[str, Any]) -> CraneParams:
     crane = crane_desc.CraneDescription.from_parameters(values)
     shared = {name: getattr(crane, name) for name in _SHARED}
     sim = {k[4:]: v for k, v in values.items() if k.startswith("sim.")}
+    factor = sim.pop("payload_mass_factor", 1.0)
+    shared["payload_mass"] = shared["payload_mass"] * factor
     return CraneParams(**shared, **sim, rope_length=values["initial.rope_length"])
+
+
+INITIAL_MOTION = ("trolley_angle", "trolley_rate", "gantry_angle", "gantry_rate")
+
+
+def initial_state(values: dict[str, Any]) -> dict[str, float]:
+    """CranePlant keyword arguments of the ``initial.*`` parameters (travel, rope, sway)."""
+    names = ("trolley_position", "gantry_position", "rope_length", *INITIAL_MOTION)
+    return {name: values[f"initial.{name}"] for name in names}
 
 
 def force_rejection(msg: Any, crane: crane_desc.CraneDescription) -> str | None:

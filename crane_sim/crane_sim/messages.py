@@ -27,8 +27,16 @@ def output_messages(out: PlantOutput, stamp, frame_id: str) -> tuple[TrolleyStat
         trolley_rate=out.trolley_rate,
         gantry_angle=out.gantry_angle,
         gantry_rate=out.gantry_rate,
+        status=out.sway_status,
+        age=out.sway_age,
     )
     for msg in (state, sway):
         msg.header.stamp = stamp
         msg.header.frame_id = frame_id
     return state, sway
+
+
+def true_sway_message(out: PlantOutput, stamp, frame_id: str) -> SwayAngle:
+    """The exact sway of ``out`` (a ``true_output``) for ``sway_angle_true``."""
+    _, sway = output_messages(out, stamp, frame_id)
+    return sway

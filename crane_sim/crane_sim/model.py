@@ -62,6 +62,8 @@ class PlantOutput:
     trolley_rate: float  # [rad/s]
     gantry_angle: float  # [rad]
     gantry_rate: float  # [rad/s]
+    sway_status: int = 0  # the sensor's status (crane_sim.sensor FRESH, HELD, LOST)
+    sway_age: float = 0.0  # age of the sway sample [s]
 
 
 def _axis_mass(params: CraneParams, axis: str) -> float:
@@ -242,7 +244,12 @@ class CranePlant:
             params.dt,
             params.sensor_seed,
             (state[IA], state[IB], state[IWA], state[IWB]),
+            rate=params.sensor_rate,
+            dropout_start=params.sensor_dropout_start,
+            dropout_duration=params.sensor_dropout_duration,
+            fault=params.sensor_fault,
         )
+        self._previous_output_step = -1  # internal step of the previous advance's start
 
     # ----------------------------------------------------------------- properties
 
@@ -319,6 +326,7 @@ class CranePlant:
         if dur < 0.0:
             raise ValueError(f"duration={duration!r} must be >= 0 s")
         self._inputs = (fx, fy, hr)
+        self._previous_output_step = self._steps
         dt = self._params.dt
         self._target_time += dur
         # whole steps up to the requested time; the tolerance absorbs float round-off in the
@@ -381,10 +389,20 @@ class CranePlant:
         )
         return float(d[IVX]), float(d[IVY])
 
-    def _output(self, sway: tuple[float, float, float, float], noise: tuple) -> PlantOutput:
+    def _output(
+        self,
+        sway: tuple[float, float, float, float],
+        noise: tuple,
+        status: int = 0,
+        age: float = 0.0,
+        rope_scale: float = 1.0,
+    ) -> PlantOutput:
         s = self._s
         ax, ay = self._accelerations()
-        ta, tr, ga, gr = dynamics.cardan_to_contract(*sway, xp=math)
+        if math.isnan(sway[0]):
+            ta = tr = ga = gr = math.nan
+        else:
+            ta, tr, ga, gr = dynamics.cardan_to_contract(*sway, xp=math)
         return PlantOutput(
             time=self.time,
             trolley_position=s[IX],
@@ -393,24 +411,30 @@ class CranePlant:
             gantry_position=s[IY],
             gantry_velocity=s[IVY],
             gantry_acceleration=ay,
-            rope_length=s[IL],
-            rope_rate=s[ILD],
+            rope_length=s[IL] * rope_scale,
+            rope_rate=s[ILD] * rope_scale,
             trolley_angle=ta + noise[0],
             trolley_rate=tr + noise[1],
             gantry_angle=ga + noise[2],
             gantry_rate=gr + noise[3],
+            sway_status=status,
+            sway_age=age,
         )
 
     def output(self) -> PlantOutput:
-        """Contract quantities now, the sway as the sensor measures it (noise, latency).
+        """Contract quantities now as the crane's sensors report them: the sway as the
+        camera sees it (frame rate, latency, noise, target loss), the rope length with its
+        bias (``rope_length_bias``).
 
         Accelerations are those of the current state under the inputs last applied.
         """
         s = self._s
-        sway = self._sensor.delayed((s[IA], s[IB], s[IWA], s[IWB]))
-        return self._output(sway, self._sensor.noise(self._steps))
+        r = self._sensor.reading(
+            self._steps, self._previous_output_step, (s[IA], s[IB], s[IWA], s[IWB])
+        )
+        return self._output(r.sample, r.noise, r.status, r.age, 1.0 + self._params.rope_length_bias)
 
     def true_output(self) -> PlantOutput:
-        """Contract quantities now without the sensor model (exact sway)."""
+        """Contract quantities now without the sensor model (exact sway and rope)."""
         s = self._s
         return self._output((s[IA], s[IB], s[IWA], s[IWB]), (0.0, 0.0, 0.0, 0.0))

@@ -38,18 +38,21 @@ class FieldSpec:
     checked by :meth:`CraneParams.__post_init__`.
     """
 
-    kind: Literal["float", "int", "bool"]
+    kind: Literal["float", "int", "bool", "str"]
     unit: str
     low: float = -_INF
     high: float = _INF
     low_open: bool = False
     high_open: bool = False
     description: str = ""
+    choices: tuple[str, ...] = ()  #: the allowed values of a "str" field
 
     def range_text(self) -> str:
         """Human-readable allowed range, e.g. ``(0, inf) kg``."""
         if self.kind == "bool":
             return "true or false"
+        if self.kind == "str":
+            return "one of " + ", ".join(self.choices)
         lo = "(" if self.low_open or self.low == -_INF else "["
         hi = ")" if self.high_open or self.high == _INF else "]"
         unit = f" {self.unit}" if self.unit and self.unit != "1" else ""
@@ -61,6 +64,10 @@ class FieldSpec:
         if self.kind == "bool":
             if not isinstance(value, bool):
                 return f"{name}={value!r} must be a bool ({self.range_text()})"
+            return None
+        if self.kind == "str":
+            if value not in self.choices:
+                return f"{name}={value!r} is not {self.range_text()}"
             return None
         if isinstance(value, bool) or not isinstance(value, int | float):
             return f"{name}={value!r} must be a number in {self.range_text()}"
@@ -124,6 +131,25 @@ FIELD_SPECS: dict[str, FieldSpec] = {
     "sensor_rate_noise": _nonneg("rad/s", "std of white noise on the measured sway rates", 10.0),
     "sensor_latency": _nonneg("s", "delay of the measured sway", 10.0),
     "sensor_seed": FieldSpec("int", "1", 0, 2**63 - 1, description="seed of the sensor noise"),
+    "sensor_rate": _nonneg(
+        "Hz", "frame rate of the sway sensor (sample and hold); 0: every step", 1000.0
+    ),
+    "sensor_dropout_start": _nonneg("s", "time the sway sensor's fault starts"),
+    "sensor_dropout_duration": _nonneg("s", "how long the sway sensor's fault lasts (0: none)"),
+    "sensor_fault": FieldSpec(
+        "str",
+        "",
+        description="the sway sensor's fault: lost (target lost, NaN, status LOST), nan (NaN "
+        "reported as fresh) or stuck (the last sample repeated as fresh)",
+        choices=("lost", "nan", "stuck"),
+    ),
+    "rope_length_bias": FieldSpec(
+        "float",
+        "1",
+        -0.5,
+        0.5,
+        description="error of the reported rope length and rate: true value times 1 + bias",
+    ),
     "end_stops": FieldSpec("bool", "", description="hard end stops at the travel limits"),
     "rope_limits": FieldSpec("bool", "", description="hoist stops at rope_min / rope_max"),
     "dt": _pos("s", "internal integration step", high=0.05),
@@ -186,6 +212,11 @@ class CraneParams:
     sensor_rate_noise: float = 0.0  # std of the noise on the measured rates [rad/s]
     sensor_latency: float = 0.0  # delay of the measured sway [s]
     sensor_seed: int = 0
+    sensor_rate: float = 0.0  # sway sensor frame rate [Hz]; 0: every internal step
+    sensor_dropout_start: float = 0.0  # [s]
+    sensor_dropout_duration: float = 0.0  # [s]; 0: no fault
+    sensor_fault: str = "lost"  # lost | nan | stuck
+    rope_length_bias: float = 0.0  # reported rope = true rope * (1 + bias) [1]
     end_stops: bool = False  # hard end stops at the travel limits
     rope_limits: bool = False  # the hoist stops at rope_min / rope_max
     dt: float = 1e-3  # internal integration step [s]

@@ -1,6 +1,8 @@
 """plant_node: the nonlinear crane plant as a ROS 2 node (a thin adapter on crane_sim.model).
 
-Subscribes ``drive_force``; publishes ``trolley_state``, ``sway_angle``, ``/clock`` and, at
+Subscribes ``drive_force``; publishes ``trolley_state``, ``sway_angle`` (as the sway sensor
+reports it), ``sway_angle_true`` (the exact sway: ground truth for reports, never for
+control), ``/clock`` and, at
 10 Hz, ``markers`` (visualization_msgs/MarkerArray: trolley, rope, load) for RViz/Foxglove.
 
 Clock modes (parameter ``clock_mode``):
@@ -54,8 +56,8 @@ from crane_common.ros import (
 )
 from crane_common.stamps import ns_to_sec_nsec, seconds_to_ns, stamp_ns
 from crane_interfaces.msg import DriveForce, SwayAngle, TrolleyState
-from crane_sim.config import NODE_SPECS, build_params, force_rejection, sim_specs
-from crane_sim.messages import output_messages
+from crane_sim.config import NODE_SPECS, build_params, force_rejection, initial_state, sim_specs
+from crane_sim.messages import output_messages, true_sway_message
 from crane_sim.model import CraneParams, CranePlant, PlantOutput
 from crane_sim.quick_stop import AxisStop, QuickStop
 
@@ -87,6 +89,7 @@ class PlantNode(Node):
         self._barrier = StepBarrier({"force"}, values["lockstep_timeout"])
         self._state_pub = self.create_publisher(TrolleyState, "trolley_state", CONTROL_PUB_QOS)
         self._sway_pub = self.create_publisher(SwayAngle, "sway_angle", CONTROL_PUB_QOS)
+        self._true_pub = self.create_publisher(SwayAngle, "sway_angle_true", CONTROL_PUB_QOS)
         self._clock_pub = self.create_publisher(Clock, "/clock", CONTROL_PUB_QOS)
         self._marker_pub = self.create_publisher(MarkerArray, "markers", 1)
         self.create_subscription(DriveForce, "drive_force", self._on_force, CONTROL_QOS)
@@ -109,13 +112,8 @@ class PlantNode(Node):
                     "crane and sim parameters are fixed once the simulation has started; "
                     "restart the plant to change them"
                 )
-            for name in (
-                "publish_rate",
-                "clock_mode",
-                "initial.trolley_position",
-                "initial.gantry_position",
-                "initial.rope_length",
-            ):
+            initial = tuple(f"initial.{k}" for k in initial_state(values))
+            for name in ("publish_rate", "clock_mode", *initial):
                 if values[name] != self._gate.values[name]:
                     raise ValueError(f"{name} cannot change once the simulation has started")
         return params, crane, values
@@ -124,12 +122,7 @@ class PlantNode(Node):
         params, crane, values = built
         self.crane = crane
         if self._plant is None or self._plant.steps == 0:
-            self._plant = CranePlant(
-                params,
-                trolley_position=values["initial.trolley_position"],
-                gantry_position=values["initial.gantry_position"],
-                rope_length=values["initial.rope_length"],
-            )
+            self._plant = CranePlant(params, **initial_state(values))
         self._params = params
         if hasattr(self, "_barrier"):
             self._barrier.timeout_s = values["lockstep_timeout"]
@@ -265,8 +258,11 @@ class PlantNode(Node):
         if self.steps % self._clock_every == 0:
             self._clock_pub.publish(clock)
         state, sway = output_messages(out, clock.clock, self._frame)
+        self._sway_pub.publish(sway)  # first: a real-time drive answers on the state
         self._state_pub.publish(state)
-        self._sway_pub.publish(sway)
+        self._true_pub.publish(
+            true_sway_message(self._plant.true_output(), clock.clock, self._frame)
+        )
         self._published_ns = ns
         if self._mode == "lockstep":
             self._barrier.open(ns, wall_now())
