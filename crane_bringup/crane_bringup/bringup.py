@@ -40,7 +40,14 @@ from crane_bringup.metrics import (
     format_summary,
     run_metrics,
 )
-from crane_bringup.scenario import MoveAction, Scenario, ScenarioError, dump, load
+from crane_bringup.scenario import (
+    SWAY_CONTROL_MODES,
+    MoveAction,
+    Scenario,
+    ScenarioError,
+    dump,
+    load,
+)
 from crane_bringup.supervisor import Supervisor
 
 CONNECT_TIMEOUT_S = 30.0
@@ -235,6 +242,11 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     p.add_argument(
         "--shaper", help="override the shaper kind (none, zv, zvd, zvdd, mzv, ei, ei2, ei3)"
     )
+    p.add_argument(
+        "--sway-control",
+        choices=SWAY_CONTROL_MODES,
+        help="override sway_control.mode of the drive's closed loop (off, damping, positioning)",
+    )
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--real-time", action="store_true", help="run on the wall clock")
     mode.add_argument("--lockstep", action="store_true", help="run as fast as possible (default)")
@@ -252,6 +264,8 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
         scenario = scenario.with_shaper(args.shaper)
     if args.duration is not None:
         scenario = scenario.with_duration(args.duration)
+    if getattr(args, "sway_control", None):
+        scenario = scenario.with_sway_control(args.sway_control)
     if args.params is not None and not args.params.is_file():
         raise ScenarioError(f"--params {args.params}: no such file")
     return scenario

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from pathlib import Path
@@ -27,6 +28,7 @@ from crane_bringup.bag import CRANE_TOPICS, BagWriter, full_topic
 from crane_bringup.bringup import scenario_from_args
 from crane_bringup.metrics import RunArrays, format_summary, run_metrics
 from crane_bringup.scenario import (
+    SWAY_CONTROL_MODES,
     CancelAction,
     JoystickAction,
     MoveAction,
@@ -45,16 +47,26 @@ def _stamp(msg, ns: int):
 
 
 def run_offline(
-    scenario: Scenario, files: list[Path], record: Path | None, namespace: str = "/crane"
+    scenario: Scenario,
+    files: list[Path],
+    record: Path | None,
+    namespace: str = "/crane",
+    trace: dict[str, list[float]] | None = None,
 ) -> dict[str, Any]:
-    """Run the scenario; return metrics and goal outcomes (and write the bag if asked)."""
+    """Run the scenario; return metrics and goal outcomes (and write the bag if asked).
+
+    ``trace``, if given, receives per step the true state (``TRACE_FIELDS``): what benchmarks
+    and tests judge a controller on, never its own estimate.
+    """
     from rclpy.serialization import serialize_message
     from rosgraph_msgs.msg import Clock
 
     from crane_drive.arbitration import Reference as DriveReference
     from crane_drive.arbitration import Source
-    from crane_drive.bridge import DriveBridge, DriveState
+    from crane_drive.bridge import DriveBridge, DriveState, SwayReading
     from crane_drive.config import build_params as drive_params
+    from crane_drive.messages import estimate_message
+    from crane_drive.sway_estimator import MeasurementStatus
     from crane_interfaces.msg import (
         DriveForce,
         JoystickCommand,
@@ -63,7 +75,8 @@ def run_offline(
     from crane_shaper.config import build_config as shaper_config
     from crane_shaper.stage import Demand, ShaperStage
     from crane_sim.config import build_params as plant_params
-    from crane_sim.messages import output_messages
+    from crane_sim.config import initial_state
+    from crane_sim.messages import output_messages, true_sway_message
     from crane_sim.model import CranePlant
     from crane_trajectory.config import build_config as trajectory_config
     from crane_trajectory.stage import Goal, StepState, TrajectoryStage
@@ -71,12 +84,7 @@ def run_offline(
     nodes = {n.name: n for n in graph.graph_nodes()}
     values = {name: graph.resolve_values(node, files) for name, node in nodes.items()}
     pv = values["plant"]
-    plant = CranePlant(
-        plant_params(pv),
-        trolley_position=pv["initial.trolley_position"],
-        gantry_position=pv["initial.gantry_position"],
-        rope_length=pv["initial.rope_length"],
-    )
+    plant = CranePlant(plant_params(pv), **initial_state(pv))
     out = plant.output()
     shaper = ShaperStage(shaper_config(values["shaper"]), out.rope_length)
     trajectory = TrajectoryStage(trajectory_config(values["trajectory"]))
@@ -111,8 +119,10 @@ def run_offline(
         clock.clock.sec, clock.clock.nanosec = divmod(ns, 1_000_000_000)
         write("/clock", clock, ns)
         state, sway = output_messages(out, clock.clock, "crane")
-        write("trolley_state", state, ns)
+        truth = plant.true_output()
         write("sway_angle", sway, ns)
+        write("trolley_state", state, ns)
+        write("sway_angle_true", true_sway_message(truth, clock.clock, "crane"), ns)
         # The operator and the dispatcher (what the player node does).
         for action in timeline.due(t):
             if isinstance(action, JoystickAction):
@@ -203,7 +213,19 @@ def run_offline(
                 out.rope_rate,
             )
         )
+        bridge.on_sway(
+            SwayReading(
+                t,
+                out.trolley_angle,
+                out.gantry_angle,
+                MeasurementStatus(out.sway_status),
+                out.sway_age,
+            )
+        )
         cmd = bridge.step(t)
+        estimate = estimate_message(cmd, clock.clock, "crane")
+        if estimate is not None:
+            write("sway_angle_estimate", estimate, ns)
         if "abort_move" in cmd.events and running_goal is not None:
             trajectory.cancel(running_goal)
         force = _stamp(
@@ -221,12 +243,32 @@ def run_offline(
             ("v", out.trolley_velocity),
             ("y", out.gantry_position),
             ("rope", out.rope_length),
-            ("ax", out.trolley_angle),
-            ("ay", out.gantry_angle),
+            ("ax", truth.trolley_angle),
+            ("ay", truth.gantry_angle),
             ("ft", cmd.trolley_force_n),
             ("fg", cmd.gantry_force_n),
         ):
             log[key].append(value)
+        if trace is not None:
+            est = cmd.sway[0]
+            for key, value in (
+                ("t", t),
+                ("trolley_position", truth.trolley_position),
+                ("trolley_velocity", truth.trolley_velocity),
+                ("rope_length", truth.rope_length),
+                ("trolley_angle", truth.trolley_angle),
+                ("gantry_angle", truth.gantry_angle),
+                (
+                    "load_position",
+                    truth.trolley_position + truth.rope_length * math.sin(truth.trolley_angle),
+                ),
+                ("measured_angle", out.trolley_angle),
+                ("estimated_angle", est.estimated_angle_rad if est else math.nan),
+                ("loop_weight", est.weight if est else math.nan),
+                ("trolley_force", cmd.trolley_force_n),
+                ("gantry_force", cmd.gantry_force_n),
+            ):
+                trace.setdefault(key, []).append(value)
         prev_t = t
         if k < scenario.steps:
             plant.advance(cmd.trolley_force_n, cmd.gantry_force_n, cmd.hoist_rate_m_s, dt)
@@ -248,6 +290,19 @@ def run_offline(
     return {"metrics": run_metrics(run, scenario.phases(), goals), "goals": goal_ids}
 
 
+def run_case(scenario: Scenario) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """Run ``scenario`` offline with the installed defaults; return its true trace
+    (``run_offline``'s ``trace`` as arrays) and its result. For benchmarks and tests."""
+    import tempfile
+
+    graph.check_scenario_params(scenario, graph.graph_nodes())
+    trace: dict[str, list[float]] = {}
+    with tempfile.TemporaryDirectory(prefix="crane-case-") as work:
+        run_file = graph.write_run_params(Path(work) / "run.yaml", scenario, lockstep=True)
+        result = run_offline(scenario, [paths.default_params_file(), run_file], None, trace=trace)
+    return {k: np.asarray(v) for k, v in trace.items()}, result
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="crane-offline", description=__doc__.split("\n\n")[0])
     p.add_argument("scenario")
@@ -255,6 +310,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--params", type=Path)
     p.add_argument("--shaper")
     p.add_argument("--duration", type=float)
+    p.add_argument("--sway-control", choices=SWAY_CONTROL_MODES)
     p.add_argument("--no-compare", action="store_true")
     p.add_argument("--json", type=Path)
     p.add_argument("--namespace", default="/crane")

@@ -35,6 +35,7 @@ import yaml
 SHAPER_KINDS = ("none", "zv", "zvd", "zvdd", "mzv", "ei", "ei2", "ei3")
 DRIVE_MODES = ("speed", "force")
 PLANNERS = ("jerk_limited", "harmonic", "plain")
+SWAY_CONTROL_MODES = ("off", "damping", "positioning")
 _TOP = {
     "name",
     "description",
@@ -110,6 +111,14 @@ class Scenario:
             raise ScenarioError(f"--shaper {kind!r}: must be one of {', '.join(SHAPER_KINDS)}")
         return replace(self, shaper_kind=kind)
 
+    def with_sway_control(self, mode: str) -> Scenario:
+        """The scenario with the drive's ``sway_control.mode`` set to ``mode``."""
+        if mode not in SWAY_CONTROL_MODES:
+            raise ScenarioError(
+                f"sway_control {mode!r}: must be one of {', '.join(SWAY_CONTROL_MODES)}"
+            )
+        return replace(self, params={**self.params, "sway_control.mode": mode})
+
     def with_duration(self, duration: float) -> Scenario:
         """The scenario cut (or extended) to ``duration``; events past the end are dropped."""
         if not (math.isfinite(duration) and duration > 0):
@@ -122,13 +131,20 @@ class Scenario:
         """The same cycle without anti-sway (the ``compare`` section), or None."""
         if not self.compare:
             return None
-        return replace(
+        # A baseline that names only the loop keeps the open-loop stages as they are.
+        loop_only = set(self.compare) == {"sway_control"}
+        base = replace(
             self,
             name=f"{self.name}-baseline",
-            shaper_kind=self.compare.get("shaper", "none"),
-            planner_profile=self.compare.get("planner", "plain"),
+            shaper_kind=self.compare.get("shaper", self.shaper_kind if loop_only else "none"),
+            planner_profile=self.compare.get(
+                "planner", self.planner_profile if loop_only else "plain"
+            ),
             compare={},
         )
+        if "sway_control" in self.compare:
+            base = base.with_sway_control(self.compare["sway_control"])
+        return base
 
     def phases(self) -> list[tuple[str, float, float]]:
         """(name, start, end) of every named phase, in order."""
@@ -210,7 +226,15 @@ def _event(where: str, raw: Any, duration: float) -> Event:
         m = _mapping(
             f"{where}.move_to",
             entry["move_to"],
-            {"trolley_position", "gantry_position", "rope_length"},
+            {
+                "trolley_position",
+                "gantry_position",
+                "rope_length",
+                "trolley_angle",
+                "trolley_rate",
+                "gantry_angle",
+                "gantry_rate",
+            },
         )
         if not m:
             raise ScenarioError(f"{where}.move_to needs at least one target")
@@ -248,9 +272,23 @@ def parse(data: Any, source: Path | None = None) -> Scenario:
         initial = _mapping(
             f"{label}: initial",
             top.get("initial"),
-            {"trolley_position", "gantry_position", "rope_length"},
+            {
+                "trolley_position",
+                "gantry_position",
+                "rope_length",
+                "trolley_angle",
+                "trolley_rate",
+                "gantry_angle",
+                "gantry_rate",
+            },
         )
-        compare = _mapping(f"{label}: compare", top.get("compare"), {"shaper", "planner"})
+        compare = _mapping(
+            f"{label}: compare", top.get("compare"), {"shaper", "planner", "sway_control"}
+        )
+        if "sway_control" in compare and compare["sway_control"] not in SWAY_CONTROL_MODES:
+            raise ScenarioError(
+                f"{label}: compare.sway_control must be one of {', '.join(SWAY_CONTROL_MODES)}"
+            )
         raw_timeline = top.get("timeline") or []
         if not isinstance(raw_timeline, list):
             raise ScenarioError(f"{label}: timeline must be a list")

@@ -17,7 +17,11 @@ Per horizontal axis and step, in speed mode:
    speed leaves no sway. A watchdog stop is exactly this with :math:`v_b = 0`: a shaped
    deceleration from the current speed, never a hard brake.
 3. The soft travel limit (:class:`~crane_drive.soft_limits.SoftLimitGuard`).
-4. The PI speed loop (:mod:`crane_drive.speed_loop`).
+4. The closed sway loop (:mod:`crane_drive.sway_control`, ``sway_mode``): the correction
+   of the reference for what it did not plan, from the sway sensor through the estimator.
+   In ``off`` it only supplies the rope force of the reference's own sway.
+5. The PI speed loop (:mod:`crane_drive.speed_loop`), whose feed-forward carries the
+   planned force: :math:`M_{axis} a - m\\,T\\sin\\theta/m` of the sway the loop reports.
 
 Without fresh state feedback the speed loop cannot close; the bridge then stops open loop:
 the force is :math:`(M+m)\\,\\bar{\\dot v}(t)` of a shaped ramp from the estimated
@@ -63,6 +67,13 @@ from crane_drive.shaped_ramp import (
 )
 from crane_drive.soft_limits import BrakingModel, SoftLimitGuard, SoftLimitParams
 from crane_drive.speed_loop import AxisDrive, AxisParams, DriveMode
+from crane_drive.sway_control import (
+    AxisCommand,
+    SwayAxisLoop,
+    SwayControlMode,
+    SwayControlParams,
+)
+from crane_drive.sway_estimator import EstimatorHealth, MeasurementStatus
 
 #: the two horizontal axes, in DriveForce order
 AXES = ("trolley", "gantry")
@@ -118,6 +129,22 @@ class DriveState:
 
 
 @dataclass(frozen=True)
+class SwayReading:
+    """A sway sensor reading (SwayAngle fields), stamped with its control step [s]."""
+
+    stamp_s: float
+    trolley_angle: float  #: [rad]
+    gantry_angle: float  #: [rad]
+    status: MeasurementStatus = MeasurementStatus.FRESH
+    age_s: float = 0.0  #: the sample was taken at stamp_s - age_s
+
+    def for_axis(self, axis: str) -> tuple[float, float, MeasurementStatus]:
+        """``(sample_time_s, angle_rad, status)`` of ``axis``'s plane."""
+        angle = self.trolley_angle if axis == "trolley" else self.gantry_angle
+        return (self.stamp_s - self.age_s, angle, self.status)
+
+
+@dataclass(frozen=True)
 class BridgeParams:
     """Everything the bridge needs; build from the shared crane description with
     :meth:`from_crane`."""
@@ -144,9 +171,24 @@ class BridgeParams:
     #: braking envelope is not the plan's braking: latching it on a move that brakes to a
     #: target near the limit bent the move (seen: 8.5 cm off target, twice the sway).
     soft_limits_on_moves: bool = False
+    #: the closed sway loop's mode; ``positioning`` positions the load on moves and damps
+    #: under the operator (the operator drives the trolley)
+    sway_mode: SwayControlMode = SwayControlMode.OFF
+    trolley_sway: SwayControlParams = field(default_factory=SwayControlParams)
+    gantry_sway: SwayControlParams = field(
+        default_factory=lambda: SwayControlParams(accel_max_m_s2=0.2, speed_max_m_s=0.75)
+    )
 
     def __post_init__(self) -> None:
+        try:
+            object.__setattr__(self, "sway_mode", SwayControlMode(self.sway_mode))
+        except ValueError:
+            raise ValueError(
+                f"sway_mode={self.sway_mode!r} is not one of {[m.value for m in SwayControlMode]}"
+            ) from None
         for name, kind in (
+            ("trolley_sway", SwayControlParams),
+            ("gantry_sway", SwayControlParams),
             ("trolley", AxisParams),
             ("gantry", AxisParams),
             ("hoist", HoistParams),
@@ -173,6 +215,10 @@ class BridgeParams:
         """Soft-limit params by axis name."""
         return self.trolley_limits if name == "trolley" else self.gantry_limits
 
+    def sway(self, name: str) -> SwayControlParams:
+        """Sway-loop params by axis name."""
+        return self.trolley_sway if name == "trolley" else self.gantry_sway
+
     @classmethod
     def from_crane(
         cls,
@@ -196,9 +242,23 @@ class BridgeParams:
         t_kw.update(trolley or {})
         g_kw: dict[str, Any] = {"force_max_n": 250_000.0, "force_rate_max_n_s": 800_000.0}
         g_kw.update(gantry or {})
+        trolley_axis = AxisParams.tuned(crane.trolley_mass, m, **t_kw)
+        gantry_axis = AxisParams.tuned(crane.gantry_mass + crane.trolley_mass, m, **g_kw)
+        sway = others.pop("sway", {})
+
+        def loop(axis: AxisParams) -> SwayControlParams:
+            return SwayControlParams(
+                gravity_m_s2=crane.gravity,
+                accel_max_m_s2=axis.decel_max_m_s2,
+                speed_max_m_s=axis.speed_max_m_s,
+                **sway,
+            )
+
         return cls(
-            trolley=AxisParams.tuned(crane.trolley_mass, m, **t_kw),
-            gantry=AxisParams.tuned(crane.gantry_mass + crane.trolley_mass, m, **g_kw),
+            trolley=trolley_axis,
+            gantry=gantry_axis,
+            trolley_sway=loop(trolley_axis),
+            gantry_sway=loop(gantry_axis),
             hoist=HoistParams.from_crane(crane),
             trolley_limits=SoftLimitParams(crane.trolley_min, crane.trolley_max, margin_m),
             gantry_limits=SoftLimitParams(crane.gantry_min, crane.gantry_max, margin_m),
@@ -224,6 +284,9 @@ class BridgeCommand:
     trolley_reference: tuple[float, float]  #: (v [m/s], a [m/s^2]) fed to the speed loop
     gantry_reference: tuple[float, float]
     soft_limit_active: tuple[bool, bool]  #: (trolley, gantry)
+    #: the sway loop's step per axis (None where it did not run: force mode, open loop)
+    sway: tuple[AxisCommand | None, AxisCommand | None] = (None, None)
+    sway_note: str = ""  #: why the sway loop is faded out, if it is
 
     @property
     def message(self) -> str:
@@ -236,6 +299,8 @@ class BridgeCommand:
         limited = [a for a, on in zip(AXES, self.soft_limit_active, strict=True) if on]
         if limited:
             text += ", soft limit: " + "+".join(limited)
+        if self.sway_note:
+            text += f", sway loop: {self.sway_note}"
         return text
 
 
@@ -248,9 +313,12 @@ class _Axis:
         params: AxisParams,
         limits: SoftLimitParams,
         braking_model: BrakingModel | None,
+        sway: SwayControlParams,
     ) -> None:
         self.name = name
         self.drive = AxisDrive(params)
+        self.sway = SwayAxisLoop(sway)
+        self.sway_command: AxisCommand | None = None
         self.guard = SoftLimitGuard(limits, params.decel_max_m_s2, braking_model)
         self.offsets: list[ShapedRamp] = []
         self.ff_stop: ShapedRamp | None = None
@@ -293,9 +361,18 @@ class DriveBridge:
         )
         self.arbiter = Arbiter(self.params.arbiter)
         self._axes = {
-            name: _Axis(name, self.params.axis(name), self.params.limits(name), braking_model)
+            name: _Axis(
+                name,
+                self.params.axis(name),
+                self.params.limits(name),
+                braking_model,
+                self.params.sway(name),
+            )
             for name in AXES
         }
+        self._reading: SwayReading | None = None
+        self._reading_stamp: float | None = None
+        self._positioning = False  # the last active source was a move
         self.hoist = HoistLimiter(self.params.hoist)
         self._state: DriveState | None = None
         self._t_prev: float | None = None
@@ -325,6 +402,29 @@ class DriveBridge:
         self.arbiter.on_state(state.stamp_s)
         return True
 
+    def on_sway(self, reading: SwayReading) -> bool:
+        """Feed the newest sway reading; the next :meth:`step` hands it to the estimators.
+
+        A reading not newer than the last one fed is ignored (returns False): each sample
+        is applied once.
+        """
+        if self._reading_stamp is not None and reading.stamp_s <= self._reading_stamp:
+            return False
+        self._reading = reading
+        self._reading_stamp = reading.stamp_s
+        return True
+
+    def sway_counters(self) -> dict[str, int]:
+        """The sway loops' and estimators' counters, per axis (for /diagnostics)."""
+        out: dict[str, int] = {}
+        for name, axis in self._axes.items():
+            for key, value in {
+                **axis.sway.counters.as_dict(),
+                **axis.sway.estimator.counters.as_dict(),
+            }.items():
+                out[f"{name}_{key}"] = value
+        return out
+
     def update_params(self, params: BridgeParams) -> None:
         """Live parameter change (validated by construction); controller memory is kept."""
         self.params = params
@@ -333,6 +433,8 @@ class DriveBridge:
             axis.drive.params = params.axis(name)
             axis.guard.params = params.limits(name)
             axis.guard.decel_m_s2 = params.axis(name).decel_max_m_s2
+            if params.sway(name) != axis.sway.params:
+                axis.sway = SwayAxisLoop(params.sway(name))
         self.hoist.params = params.hoist
 
     # ------------------------------------------------------------------- step
@@ -385,7 +487,13 @@ class DriveBridge:
                 axis.guard.reset()
                 # back on feedback: the new reference chain starts from the measured speed
                 axis.v_prev = None
+                axis.sway.reset()
             self._open_loop = open_loop
+        if decision.source is Source.TRAJECTORY and decision.status is DriveStatus.MOVE:
+            self._positioning = True
+        elif decision.source is Source.SHAPER and decision.reference is not None:
+            if decision.reference.enabled:
+                self._positioning = False
 
         forces: dict[str, float] = {}
         refs: dict[str, tuple[float, float]] = {}
@@ -398,12 +506,17 @@ class DriveBridge:
                 events.append(f"{name}:{event}")
                 self.counters.soft_limit_stops += 1
             forces[name], refs[name] = force, ref
+            if axis.sway_command is None:
+                axis.sway.reset()  # force mode or open loop: the loop starts anew after
             # open loop the CM speed is integrated from the applied force
             if v_meas is None:
                 axis.v_est += force * dt / axis.params.total_mass_kg
 
+        self._reading = None  # each reading is handed to the estimators once
         rope_ref = decision.reference.rope_rate if decision.reference is not None else 0.0
         hoist_rate = self.hoist.step(rope_ref, rope, dt)
+        sway = (self._axes["trolley"].sway_command, self._axes["gantry"].sway_command)
+        note = self._sway_note()
 
         status = decision.status
         if status is DriveStatus.STOPPING:
@@ -419,6 +532,9 @@ class DriveBridge:
             ):
                 self.arbiter.mark_stop_complete()
                 status = DriveStatus.STOPPED
+        level = diagnostic_level(status, decision.reason)
+        if note and level == 0:
+            level = 1  # WARN: the loop is faded out, the open-loop path goes on
         return BridgeCommand(
             now_s,
             forces["trolley"],
@@ -428,11 +544,32 @@ class DriveBridge:
             status,
             decision.reason,
             tuple(events),
-            diagnostic_level(status, decision.reason),
+            level,
             refs["trolley"],
             refs["gantry"],
             (self._axes["trolley"].guard.active, self._axes["gantry"].guard.active),
+            sway,
+            note,
         )
+
+    def _loop_mode(self) -> SwayControlMode:
+        mode = self.params.sway_mode
+        if mode is SwayControlMode.POSITIONING and not self._positioning:
+            return SwayControlMode.DAMPING  # the operator drives the trolley
+        return mode
+
+    def _sway_note(self) -> str:
+        """Why the sway loop is not fully in, or "" (mode off, or the loop is in)."""
+        if self.params.sway_mode is SwayControlMode.OFF:
+            return ""
+        notes = []
+        for name, axis in self._axes.items():
+            if axis.sway_command is None:
+                continue
+            health = axis.sway.estimator.health()
+            if health is not EstimatorHealth.OK:
+                notes.append(f"{name} {health.value}")
+        return ", ".join(notes)
 
     def _step_axis(
         self,
@@ -453,6 +590,7 @@ class DriveBridge:
             v_b, a_b = 0.0, 0.0
         rope = state.rope_length
 
+        axis.sway_command = None
         # --- open loop (no state feedback) or a force-mode watchdog stop: feed-forward stop
         if v_meas is None or (p.mode is DriveMode.FORCE and ref is None):
             if axis.ff_stop is None:
@@ -501,5 +639,11 @@ class DriveBridge:
             v, a, event = axis.guard.apply(now_s, position, v, a, shaper, 1.5 * dt)
         else:
             axis.guard.reset()
-        force = axis.drive.step(v, a, v_meas, dt)
+        reading = self._reading.for_axis(name) if self._reading is not None else None
+        cmd = axis.sway.step(
+            now_s, position, v_meas, rope, state.rope_rate, v, a, reading, self._loop_mode()
+        )
+        axis.sway_command = cmd
+        v, a = cmd.velocity_m_s, cmd.acceleration_m_s2
+        force = axis.drive.step(v, a, v_meas, dt, cmd.rope_pull_m_s2)
         return force, (v, a), event

@@ -9,6 +9,7 @@ from crane_common import crane as crane_desc
 from crane_common.params import EXECUTOR_SPEC, ParamSpec
 from crane_drive.arbitration import ArbiterParams, Source
 from crane_drive.bridge import BridgeParams
+from crane_drive.sway_estimator import EstimatorParams
 
 NODE_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec(
@@ -24,6 +25,30 @@ NODE_SPECS: tuple[ParamSpec, ...] = (
     ),
     ParamSpec("soft_limit_margin", 0.5, "stop this far before the travel limits", "m", 0.0, 100.0),
     ParamSpec("speed_loop_bandwidth", 10.0, "crossover of the PI speed loop", "rad/s", 0.1, 200.0),
+    ParamSpec(
+        "sway_control.mode",
+        "positioning",
+        "closed sway loop: off (open loop, the reference's feed-forward only), damping (damp "
+        "the sway, the trolley back to the reference), positioning (moves put the load on "
+        "target; the operator's motion is damped)",
+        choices=("off", "damping", "positioning"),
+    ),
+    ParamSpec(
+        "sway_control.sensor_noise",
+        1e-3,
+        "standard deviation of the sway sensor's angle noise the estimator expects",
+        "rad",
+        1e-6,
+        0.1,
+    ),
+    ParamSpec(
+        "sway_control.fade_time",
+        1.0,
+        "time the loop takes to fade out when the sensor is lost, and back in",
+        "s",
+        0.01,
+        60.0,
+    ),
     ParamSpec("lockstep", False, "answer step k only with both references stamped t_k"),
     ParamSpec(
         "lockstep_timeout", 1.0, "wall time to wait for a step's references", "s", 0.001, 60.0
@@ -57,6 +82,13 @@ def build_params(values: dict[str, Any]) -> BridgeParams:
         },
         margin_m=values["soft_limit_margin"],
         control_period_s=1.0 / values["control_rate"],
+        sway_mode=values["sway_control.mode"],
+        sway={
+            "fade_time_s": values["sway_control.fade_time"],
+            "estimator": EstimatorParams(
+                gravity_m_s2=crane.gravity, angle_noise_rad=values["sway_control.sensor_noise"]
+            ),
+        },
         arbiter=ArbiterParams(
             command_timeout_s=values["command_timeout"], state_timeout_s=values["state_timeout"]
         ),

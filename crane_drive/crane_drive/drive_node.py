@@ -1,14 +1,18 @@
 """drive_node: the drive bridge as a ROS 2 node (a thin adapter on crane_drive.bridge).
 
-Subscribes ``shaper/velocity_reference``, ``trajectory/velocity_reference`` and
-``trolley_state``; publishes ``drive_force`` once per state step, stamped with that state's
-stamp. Arbitration, watchdog, limits and the speed loop are
+Subscribes ``shaper/velocity_reference``, ``trajectory/velocity_reference``,
+``trolley_state`` and ``sway_angle``; publishes ``drive_force`` once per state step, stamped
+with that state's stamp, and ``sway_angle_estimate`` (the closed loop's estimate of the sway
+at that step, for reports and plots). The closed sway loop runs inside the bridge's step
+(``sway_control.mode``), as drive-integrated anti-sway systems do: no extra hop.
+Arbitration, watchdog, limits, the sway loop and the speed loop are
 :class:`crane_drive.bridge.DriveBridge`; when it aborts a move (the operator took over, or
 the move's reference was lost) the node cancels the running MoveTo goals.
 
-With ``lockstep`` true the answer to step k waits for both references stamped t_k (each
-stage answers every step); one that does not come within ``lockstep_timeout`` is not waited
-for (the bridge then sees that source as it last was, and the miss is counted).
+With ``lockstep`` true the answer to step k waits for both references and the sway reading
+stamped t_k (each stage answers every step); one that does not come within
+``lockstep_timeout`` is not waited for (the bridge then sees that source as it last was,
+and the miss is counted).
 """
 
 from __future__ import annotations
@@ -36,7 +40,8 @@ from crane_common.stamps import NS_PER_S, stamp_ns
 from crane_drive.arbitration import Reference
 from crane_drive.bridge import BridgeParams, DriveBridge, DriveState
 from crane_drive.config import NODE_SPECS, SOURCES, build_params
-from crane_interfaces.msg import DriveForce, TrolleyState, VelocityReference
+from crane_drive.messages import estimate_message, to_reading
+from crane_interfaces.msg import DriveForce, SwayAngle, TrolleyState, VelocityReference
 
 
 def to_reference(msg: VelocityReference) -> Reference:
@@ -73,10 +78,14 @@ class DriveNode(Node):
             self, crane_desc.SPECS + NODE_SPECS, build_params, self._commit
         )
         values = self._gate.values
-        required = {"state", "shaper", "trajectory"} if values["lockstep"] else {"state"}
+        required = {"state", "sway", "shaper", "trajectory"} if values["lockstep"] else {"state"}
         self._barrier = StepBarrier(required, values["lockstep_timeout"])
         self._pub = self.create_publisher(DriveForce, "drive_force", CONTROL_PUB_QOS)
+        self._estimate_pub = self.create_publisher(
+            SwayAngle, "sway_angle_estimate", CONTROL_PUB_QOS
+        )
         self.create_subscription(TrolleyState, "trolley_state", self._on_state, CONTROL_QOS)
+        self.create_subscription(SwayAngle, "sway_angle", self._on_sway, CONTROL_QOS)
         for name in SOURCES:
             self.create_subscription(
                 VelocityReference,
@@ -100,6 +109,11 @@ class DriveNode(Node):
         self.bridge.on_reference(SOURCES[name], to_reference(msg))
         self._answer(self._barrier.offer(name, stamp_ns(msg.header.stamp), msg, wall_now()))
 
+    def _on_sway(self, msg: SwayAngle) -> None:
+        if not self._gate.values["lockstep"]:
+            self.bridge.on_sway(to_reading(msg))  # real time: the newest reading
+        self._answer(self._barrier.offer("sway", stamp_ns(msg.header.stamp), msg, wall_now()))
+
     def _on_state(self, msg: TrolleyState) -> None:
         self._answer(self._barrier.offer("state", stamp_ns(msg.header.stamp), msg, wall_now()))
 
@@ -107,6 +121,9 @@ class DriveNode(Node):
         for step in steps:
             state: TrolleyState = step.inputs["state"]
             self.bridge.on_state(to_state(state))
+            sway: SwayAngle | None = step.inputs.get("sway")
+            if sway is not None and self._gate.values["lockstep"]:
+                self.bridge.on_sway(to_reading(sway))  # the step's own reading
             cmd = self.bridge.step(step.stamp_ns / NS_PER_S)
             self.last_command = cmd
             out = DriveForce(
@@ -117,6 +134,9 @@ class DriveNode(Node):
             out.header.stamp = state.header.stamp
             out.header.frame_id = state.header.frame_id
             self._pub.publish(out)
+            estimate = estimate_message(cmd, state.header.stamp, state.header.frame_id)
+            if estimate is not None:
+                self._estimate_pub.publish(estimate)
             if "abort_move" in cmd.events:
                 self._abort_move()
             for event in cmd.events:
@@ -131,6 +151,8 @@ class DriveNode(Node):
 
     def _report(self):
         values: dict[str, Any] = dict(self.bridge.counters.as_dict())
+        values.update(self.bridge.sway_counters())
+        values["sway_control_mode"] = self.bridge.params.sway_mode.value
         values["cancel_requests"] = self.cancel_requests
         lockstep, lost = barrier_report(self._barrier)
         values.update(lockstep)

@@ -4,14 +4,18 @@ Speed mode (a modern variable-frequency drive)
 ----------------------------------------------
 .. math::
 
-    e &= v_{ref} - v,\\qquad F_{ff} = (M_{axis} + m)\\,a_{ref}, \\\\
+    e &= v_{ref} - v,\\qquad F_{ff} = M_{axis}\\,a_{ref} - m\\,r, \\\\
     F_u &= F_{ff} + K_p e + I, \\\\
     F &= \\operatorname{rate}_{\\dot F_{max}}\\big(\\operatorname{clip}_{F_{max}}(F_u)\\big), \\\\
     \\dot I &= K_i e + (F - F_u)/T_t.
 
 ``M_axis`` is the moving mass of the axis without the payload (the trolley for the trolley
-axis; gantry plus trolley for the gantry axis), ``m`` the payload: under a stiff loop the
-load follows the suspension point quasi-statically, so the whole mass is accelerated.
+axis; gantry plus trolley for the gantry axis), ``m`` the payload and :math:`r` the rope's
+horizontal pull on the suspension point per unit load mass
+(:func:`crane_drive.pendulum.rope_pull`) of the sway the reference implies: the force the
+plan needs, so that the loop only corrects errors. Without it (``rope_pull_m_s2=None``) the
+feed-forward is the quasi-static :math:`(M_{axis}+m)a_{ref}` (the load taken to follow the
+suspension point), which misses the rope force of the planned sway.
 
 Anti-windup is *back-calculation*: whenever the applied force ``F`` differs from the
 unconstrained demand ``F_u`` (force limit or force-rate limit active) the integrator is
@@ -89,7 +93,7 @@ class AxisParams:
     kp_n_s_m: float = 25_000.0 * DEFAULT_BANDWIDTH_RAD_S  #: proportional gain [N s/m]
     ki_n_m: float = 25_000.0 * DEFAULT_BANDWIDTH_RAD_S**2 * DEFAULT_INTEGRAL_RATIO  #: [N/m]
     tracking_time_s: float = 0.2  #: back-calculation time constant T_t [s] (T_i / 2)
-    feedforward: bool = True  #: use F_ff = (M_axis + m) a_ref
+    feedforward: bool = True  #: use the acceleration (and rope force) feed-forward
 
     def __post_init__(self) -> None:
         try:
@@ -171,13 +175,20 @@ def speed_loop_step(
     a_ref_m_s2: float,
     v_meas_m_s: float,
     dt_s: float,
+    rope_pull_m_s2: float | None = None,
 ) -> tuple[float, AxisState]:
     """One step of the PI speed loop (module docstring). Returns ``(force_n, new_state)``.
 
-    ``dt_s`` is the time since the previous step (the force is held for about this long).
+    ``dt_s`` is the time since the previous step (the force is held for about this long);
+    ``rope_pull_m_s2`` the rope's pull per unit load mass for the feed-forward.
     """
     error = v_ref_m_s - v_meas_m_s
-    f_ff = params.total_mass_kg * a_ref_m_s2 if params.feedforward else 0.0
+    if not params.feedforward:
+        f_ff = 0.0
+    elif rope_pull_m_s2 is None:
+        f_ff = params.total_mass_kg * a_ref_m_s2
+    else:
+        f_ff = params.axis_mass_kg * a_ref_m_s2 - params.payload_mass_kg * rope_pull_m_s2
     f_unsat = f_ff + params.kp_n_s_m * error + state.integral_n
     f_sat = _clip(f_unsat, params.force_max_n)
     force = rate_limit(state.force_n, f_sat, params.force_rate_max_n_s, dt_s)
@@ -223,11 +234,18 @@ class AxisDrive:
         """Forget the integrator and the last force."""
         self.state = AxisState()
 
-    def step(self, v_ref_m_s: float, a_ref_m_s2: float, v_meas_m_s: float, dt_s: float) -> float:
+    def step(
+        self,
+        v_ref_m_s: float,
+        a_ref_m_s2: float,
+        v_meas_m_s: float,
+        dt_s: float,
+        rope_pull_m_s2: float | None = None,
+    ) -> float:
         """Speed mode: speed loop; force mode: demand = v_ref / speed_max. Returns force [N]."""
         if self.params.mode is DriveMode.SPEED:
             force, self.state = speed_loop_step(
-                self.params, self.state, v_ref_m_s, a_ref_m_s2, v_meas_m_s, dt_s
+                self.params, self.state, v_ref_m_s, a_ref_m_s2, v_meas_m_s, dt_s, rope_pull_m_s2
             )
         else:
             force, self.state = force_mode_step(

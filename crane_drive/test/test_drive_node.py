@@ -17,7 +17,12 @@ from rclpy.parameter import Parameter  # noqa: E402
 from crane_common.ros import CONTROL_QOS  # noqa: E402
 from crane_common.stamps import ns_to_sec_nsec  # noqa: E402
 from crane_drive.drive_node import DriveNode  # noqa: E402
-from crane_interfaces.msg import DriveForce, TrolleyState, VelocityReference  # noqa: E402
+from crane_interfaces.msg import (  # noqa: E402
+    DriveForce,
+    SwayAngle,
+    TrolleyState,
+    VelocityReference,
+)
 
 
 class Rig:
@@ -28,6 +33,7 @@ class Rig:
         )
         self.node = Node("rig", namespace="crane", context=context)
         self.state_pub = self.node.create_publisher(TrolleyState, "trolley_state", CONTROL_QOS)
+        self.sway_pub = self.node.create_publisher(SwayAngle, "sway_angle", CONTROL_QOS)
         self.ref_pubs = {
             name: self.node.create_publisher(
                 VelocityReference, f"{name}/velocity_reference", CONTROL_QOS
@@ -39,7 +45,7 @@ class Rig:
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.drive)
         self.executor.add_node(self.node)
-        pubs = [self.state_pub, *self.ref_pubs.values()]
+        pubs = [self.state_pub, self.sway_pub, *self.ref_pubs.values()]
         assert spin_until(
             self.executor,
             lambda: (
@@ -57,6 +63,11 @@ class Rig:
         msg = TrolleyState(rope_length=10.0, trolley_velocity=velocity)
         msg.header.stamp = self.stamp(k)
         self.state_pub.publish(msg)
+
+    def sway(self, k: int, angle: float = 0.0) -> None:
+        msg = SwayAngle(trolley_angle=angle, status=SwayAngle.STATUS_FRESH)
+        msg.header.stamp = self.stamp(k)
+        self.sway_pub.publish(msg)
 
     def ref(self, name: str, k: int, velocity: float = 0.0, active: bool = False) -> None:
         msg = VelocityReference(trolley_velocity=velocity, source=name, active=active)
@@ -79,6 +90,7 @@ def test_lockstep_answers_each_step_once_both_references_are_in(rig):
     for k in range(50):
         r.state(k)
         r.ref("shaper", k, velocity=0.1 * min(k, 10) / 10, active=True)
+        r.sway(k)
         # Without the trajectory's answer the step is not complete: no force yet.
         for _ in range(20):
             r.executor.spin_once(timeout_sec=0.001)

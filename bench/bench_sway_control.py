@@ -1,0 +1,187 @@
+"""Benchmark of the closed sway loop (crane_drive.sway_control) on the nonlinear plant.
+
+Every case runs offline through the live graph's cores (``crane_bringup.offline.run_case``)
+and is judged on the plant's true state, each next to the same case with the loop off:
+
+1. Gusty hold (paper-001-wind: 3 kN steady, 1.5 kN gusts, 3 s correlation; camera 20 Hz,
+   50 ms, 1 mrad): load position error over the 30 s hold at the target, and sway std,
+   at ropes 10, 20 and 30 m.
+2. Off-centre pickup (0.05 rad at 10 m, at rest): time until the load stays within 50 mm of
+   the trolley; the trolley's offset from 15 s on.
+3. Model errors on paper-001 (rope reported 10 % off, payload 50 % off): sway and load
+   error at the end of the move.
+4. Calm nominal paper-001: sway at the end of the move, the smallest trolley force while
+   accelerating (one sign), the move's duration.
+5. Cost: the bridge's step with the loop on against off, per control step and axis.
+
+Each figure is printed with its target and whether it is met. Writes
+``bench/results/bench_sway_control.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import pathlib
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from crane_bringup import paths
+from crane_bringup.offline import run_case
+from crane_bringup.scenario import load
+
+RESULTS = pathlib.Path(__file__).parent / "results"
+ROWS: list[dict] = []
+
+
+def scenario(name, params=None, initial=None):
+    sc = load(paths.scenario_path(name))
+    return replace(
+        sc,
+        params={**sc.params, **(params or {})},
+        initial={**sc.initial, **(initial or {})},
+        compare={},
+    )
+
+
+def report(name: str, value: float, target: str, ok: bool, unit: str = "") -> None:
+    ROWS.append({"figure": name, "value": value, "unit": unit, "target": target, "met": ok})
+    print(f"  {name:<58} {value:>10.4g} {unit:<6} target {target:<12} {'PASS' if ok else 'MISS'}")
+
+
+def settle_time(t, y, band):
+    outside = np.nonzero(np.abs(y) > band)[0]
+    if len(outside) == 0:
+        return 0.0
+    return math.inf if outside[-1] == len(y) - 1 else float(t[outside[-1] + 1])
+
+
+def gusty_hold() -> None:
+    print("1. gusty hold at the target (30 s), true load position")
+    for rope in (10.0, 20.0, 30.0):
+        stats = {}
+        for mode in ("positioning", "off"):
+            tr, _ = run_case(
+                scenario("paper-001-wind", {"sway_control.mode": mode}, {"rope_length": rope})
+            )
+            hold = (tr["t"] >= 40.0) & (tr["t"] <= 70.0)
+            err = tr["load_position"][hold] - 25.0
+            stats[mode] = (
+                float(np.abs(err).max()),
+                float(np.sqrt(np.mean(err**2))),
+                float(np.std(tr["trolley_angle"][hold])),
+            )
+        c, o = stats["positioning"], stats["off"]
+        report(
+            f"L={rope:.0f} m: load error max, closed (open {o[0]:.3f})",
+            c[0],
+            "<= 0.1",
+            c[0] <= 0.1,
+            "m",
+        )
+        report(
+            f"L={rope:.0f} m: load error rms, closed (open {o[1]:.3f})",
+            c[1],
+            "<= 0.03",
+            c[1] <= 0.03,
+            "m",
+        )
+        ratio = o[2] / c[2]
+        report(f"L={rope:.0f} m: sway std open / closed", ratio, ">= 10", ratio >= 10.0, "x")
+
+
+def pickup() -> None:
+    print("2. off-centre pickup, 0.05 rad at 10 m")
+    for mode in ("damping", "off"):
+        tr, _ = run_case(scenario("offcentre-pickup", {"sway_control.mode": mode}))
+        rel = tr["rope_length"] * np.sin(tr["trolley_angle"])
+        settle = settle_time(tr["t"], rel, 0.05)
+        later = tr["t"] >= 15.0
+        offset = float(np.abs(tr["trolley_position"][later]).max())
+        if mode == "damping":
+            report("settle within +-50 mm, damping", settle, "< 5", settle < 5.0, "s")
+            report("trolley offset from 15 s, damping", offset, "<= 0.1", offset <= 0.1, "m")
+        else:
+            report("settle within +-50 mm, loop off", settle, "(inf)", True, "s")
+
+
+def model_errors() -> None:
+    print("3. model errors, paper-001 (sway and load error at the end of the move)")
+    for label, params in (
+        ("rope +10 %", {"sim.rope_length_bias": 0.1}),
+        ("rope -10 %", {"sim.rope_length_bias": -0.1}),
+        ("mass x1.5", {"sim.payload_mass_factor": 1.5}),
+        ("mass x0.5", {"sim.payload_mass_factor": 0.5}),
+    ):
+        for mode in ("positioning", "off"):
+            tr, result = run_case(scenario("paper-001", {"sway_control.mode": mode, **params}))
+            g = result["goals"][0]
+            end = tr["t"] >= 0.5 + g["duration"]
+            sway = float(np.abs(tr["trolley_angle"][end]).max())
+            err = float(np.abs(tr["load_position"][end] - 25.0).max())
+            if mode == "positioning":
+                report(f"{label}: end sway, closed", sway, "< 1e-3", sway < 1e-3, "rad")
+                report(f"{label}: end load error, closed", err, "< 0.02", err < 0.02, "m")
+            else:
+                report(f"{label}: end sway, loop off", sway, "(ref)", True, "rad")
+
+
+def calm() -> None:
+    print("4. calm air, nominal model, paper-001")
+    durations = {}
+    for mode in ("positioning", "off"):
+        tr, result = run_case(scenario("paper-001", {"sway_control.mode": mode}))
+        g = result["goals"][0]
+        durations[mode] = g["duration"]
+        end = tr["t"] >= 0.5 + g["duration"]
+        sway = float(np.abs(tr["trolley_angle"][end]).max())
+        accel = (tr["t"] > 0.5) & (tr["t"] < 10.0)
+        fmin = float(tr["trolley_force"][accel].min())
+        report(f"{mode}: end sway", sway, "<= 1e-4", sway <= 1e-4, "rad")
+        report(f"{mode}: smallest force while accelerating", fmin, ">= 0", fmin >= 0.0, "N")
+    longer = durations["positioning"] - durations["off"]
+    report("move duration, loop on - off", longer, "<= 0", longer <= 1e-9, "s")
+
+
+def cost() -> None:
+    print("5. cost of the loop per control step (both axes), side by side")
+    from crane_drive.arbitration import Reference, Source
+    from crane_drive.bridge import BridgeParams, DriveBridge, DriveState, SwayReading
+    from crane_sim.model import CraneParams
+
+    crane = CraneParams()
+    times = {}
+    for mode in ("positioning", "off", "positioning", "off"):
+        bridge = DriveBridge(BridgeParams.from_crane(crane, sway_mode=mode))
+        n = 3000
+        start = time.perf_counter()
+        for k in range(n):
+            t = k * 0.01
+            bridge.on_state(DriveState(t, 0.0, 0.0, 0.0, 0.0, 10.0, 0.0))
+            bridge.on_reference(Source.SHAPER, Reference(t))
+            if k % 5 == 0:
+                bridge.on_sway(SwayReading(t, 1e-4 * math.sin(k), 0.0))
+            bridge.step(t)
+        times.setdefault(mode, []).append((time.perf_counter() - start) / n)
+    on, off = min(times["positioning"]), min(times["off"])
+    per_axis = (on - off) / 2.0 * 1e6
+    report("estimator + controller per step and axis", per_axis, "<= 100", per_axis <= 100, "us")
+    report("bridge step with the loop (both axes)", on * 1e6, "(ref)", True, "us")
+    report("bridge step, loop off (reference sway only)", off * 1e6, "(ref)", True, "us")
+
+
+def main() -> None:
+    start = time.monotonic()
+    for part in (gusty_hold, pickup, model_errors, calm, cost):
+        part()
+    RESULTS.mkdir(exist_ok=True)
+    out = {"rows": ROWS, "wall_s": time.monotonic() - start}
+    (RESULTS / "bench_sway_control.json").write_text(json.dumps(out, indent=2))
+    met = sum(r["met"] for r in ROWS)
+    print(f"bench_sway_control: {met} of {len(ROWS)} figures met ({out['wall_s']:.0f} s)")
+
+
+if __name__ == "__main__":
+    main()
