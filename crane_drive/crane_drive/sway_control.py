@@ -9,7 +9,11 @@ The sway the reference implies
     :math:`\\theta_r` is the pendulum (:mod:`crane_drive.pendulum`) driven by ``a_ref`` with
     the measured rope: the sway the planner planned, or the shaped joystick predicts. It is
     zero at the end of every sway-free reference, so the loop does nothing to an undisturbed
-    move. ``x_r`` is the integral of ``v_ref``.
+    move. It is driven by the reference's speed change over each step (held), which carries
+    the exact impulse of the step whatever the shape of the acceleration within it. ``x_r``
+    is the integral of ``v_ref``. Once the reference holds still it implies no sway at all:
+    what is left of its pendulum (a mistuned shaper's residual, say) fades away
+    (``hold_decay_s``), so the loop takes it out.
 
 The deviation (linear, rope length :math:`L`, :math:`g`, :math:`\\omega^2 = g/L`)
     With :math:`\\hat\\theta, \\hat{\\dot\\theta}, \\hat w` from the
@@ -33,8 +37,12 @@ Two laws (state feedback, LQR gains computed on a grid of rope lengths and inter
     trolley comes back to where the reference stopped.
 ``positioning`` (a move's mode)
     state :math:`(\\int p, p, \\dot p, \\varphi, \\dot\\varphi)`: the *load* is put where the
-    reference puts it; in a steady wind the trolley stands :math:`L w/g` upwind, and the
-    integral takes out what the disturbance estimate misses.
+    reference puts it. A move is planned sway-free for the model, and bending it toward a
+    wrong model (a rope reported 10 % off) did more harm than good (measured: 1.5e-3 against
+    2.5e-4 rad at the end), so during a move the law is weighted by ``move_weight`` (0 by
+    default) and comes back in over ``hold_blend_time_s`` once the reference holds still; in a steady wind the trolley stands :math:`L w/g` upwind, and the
+    integral (while the reference holds still) takes out what the disturbance estimate
+    misses.
 
 The correction is limited so that :math:`|a_{ref} + u|` stays within the axis's acceleration
 limit and its rate within ``jerk_max_m_s3``, and :math:`|v_{ref} + \\delta v|` within the
@@ -118,6 +126,13 @@ class SwayControlParams:
     fade_time_s: float = 1.0  #: beta ramps 0 -> 1 (or back) in this time
     recover_time_s: float = 0.5  #: healthy this long before fading back in
     bleed_time_s: float = 2.0  #: T_b: the correction's speed decays so while faded out
+    #: the positioning law's weight while the reference moves: a move is planned sway-free
+    #: for the model, and correcting its sway toward a wrong model (a rope length 10 % off)
+    #: hurts more than it helps; at rest the law is fully in (blended over hold_blend_time_s)
+    move_weight: float = 0.0
+    hold_blend_time_s: float = 1.0
+    #: at rest the reference's own sway fades with this time constant [s]
+    hold_decay_s: float = 1.0
     gains: ControlGains = field(default_factory=ControlGains)
     estimator: EstimatorParams = field(default_factory=EstimatorParams)
     rope_grid_m: tuple[float, float, int] = (1.0, 100.0, 41)  #: gain schedule: min, max, points
@@ -130,10 +145,14 @@ class SwayControlParams:
             "jerk_max_m_s3",
             "fade_time_s",
             "bleed_time_s",
+            "hold_blend_time_s",
+            "hold_decay_s",
         ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f"{name}={value!r} must be finite and > 0")
+        if not (math.isfinite(self.move_weight) and 0.0 <= self.move_weight <= 1.0):
+            raise ValueError(f"move_weight={self.move_weight!r} must be in [0, 1]")
         if not (math.isfinite(self.recover_time_s) and self.recover_time_s >= 0.0):
             raise ValueError(f"recover_time_s={self.recover_time_s!r} must be >= 0")
         for name, value in vars(self.gains).items():
@@ -296,6 +315,7 @@ class SwayAxisLoop:
         self._u = 0.0  # the correction [m/s^2]
         self._integral = 0.0  # int p dt [m s]
         self._beta = 0.0
+        self._eta = 1.0  # the positioning law's weight: move_weight while a move runs
         self._healthy_since: float | None = None
         self._mode = SwayControlMode.OFF
 
@@ -353,17 +373,13 @@ class SwayAxisLoop:
             # the estimator: the suspension point's mean acceleration over the step
             accel = (velocity_m_s - self._v_meas_prev) / dt
             est.predict(t_s, accel, rope_m, rope_rate_m_s)
+            # The reference sway: the pendulum under the reference's own speed change over
+            # the step (its exact impulse; a sampled acceleration misses short ramps, such as
+            # a hand-over offset of a few mm/s, by far)
             rope0 = rope_m - rope_rate_m_s * dt
+            a_step = (v_ref_m_s - self._v_ref_prev) / dt
             self._theta_r, self._rate_r = pendulum_step(
-                self._theta_r,
-                self._rate_r,
-                self._a_ref_prev,
-                a_ref_m_s2,
-                0.0,
-                rope0,
-                rope_rate_m_s,
-                g,
-                dt,
+                self._theta_r, self._rate_r, a_step, a_step, 0.0, rope0, rope_rate_m_s, g, dt
             )
             self._x_r += 0.5 * (self._v_ref_prev + v_ref_m_s) * dt
         else:
@@ -407,6 +423,19 @@ class SwayAxisLoop:
         if mode is not self._mode:
             self._integral = 0.0
             self._mode = mode
+        holding = abs(v_ref_m_s) < 1e-3 and abs(a_ref_m_s2) < 1e-3
+        if dt > 0.0:
+            # down at once when a move starts, back up smoothly once it holds still
+            if holding:
+                self._eta = min(1.0, self._eta + dt / p.hold_blend_time_s)
+            else:
+                self._eta = min(self._eta, p.move_weight)
+            if holding:
+                # at rest the reference implies no sway: what is left of its pendulum (a
+                # mistuned shaper's residual, say) is sway to take out, so it fades away
+                decay = math.exp(-dt / p.hold_decay_s)
+                self._theta_r *= decay
+                self._rate_r *= decay
 
         # --- the law
         if mode is SwayControlMode.POSITIONING:
@@ -416,7 +445,9 @@ class SwayAxisLoop:
             k = self.schedule.gains(SwayControlMode.DAMPING, rope_m)
             z = (dx, velocity_m_s - v_ref_m_s, phi, phi_rate)
         u_law = -math.fsum(ki * zi for ki, zi in zip(k, z, strict=True))
-        u = self._beta * u_law - (1.0 - self._beta) * self._dv / p.bleed_time_s
+        weight = self._beta * (self._eta if mode is SwayControlMode.POSITIONING else 1.0)
+        # what the law does not command, the correction's speed bleeds away
+        u = weight * u_law - (1.0 - weight) * self._dv / p.bleed_time_s
         # --- limits: the total acceleration, the correction's rate, the total speed
         saturated = False
         u_limited = u
@@ -438,8 +469,10 @@ class SwayAxisLoop:
             saturated = self._beta > 0.0
         if saturated:
             self.counters.saturated_steps += 1
-        elif mode is SwayControlMode.POSITIONING and self._beta > 0.0:
-            self._integral += p_err * dt  # conditional integration: no wind-up
+        elif mode is SwayControlMode.POSITIONING and self._beta > 0.0 and holding:
+            # conditional integration, and only while the reference holds still: during a
+            # move the errors are transients the integral would carry past the move's end
+            self._integral += p_err * dt
         self._u, self._dv = u, dv
 
         pull_r = rope_pull(th_r, om_r, a_ref_m_s2, 0.0, rope_m, g)

@@ -25,7 +25,7 @@ def test_frame_rate_holds_each_sample_and_says_so():
     rows = _readings(sensor_rate=20.0)
     statuses = [o.sway_status for o, _ in rows]
     assert statuses[:10] == [FRESH, HELD, HELD, HELD, HELD, FRESH, HELD, HELD, HELD, HELD]
-    for k, (o, truth) in enumerate(rows):
+    for k, (o, _truth) in enumerate(rows):
         base = rows[k - k % 5][1]  # the sample of the last frame
         assert o.trolley_angle == pytest.approx(base.trolley_angle, abs=1e-12)
         assert o.sway_age == pytest.approx((k % 5) * DT)
