@@ -40,10 +40,9 @@ Two laws (state feedback, LQR gains computed on a grid of rope lengths and inter
     reference puts it. A move is planned sway-free for the model, and bending it toward a
     wrong model (a rope reported 10 % off) did more harm than good (measured: 1.5e-3 against
     2.5e-4 rad at the end), so during a move the law is weighted by ``move_weight`` (0 by
-    default) and comes back in over ``hold_blend_time_s`` once the reference holds still. In a steady
-    wind the trolley stands :math:`L w/g` upwind, and the
-    integral (while the reference holds still) takes out what the disturbance estimate
-    misses.
+    default) and comes back in over ``hold_blend_time_s`` once the reference holds still.
+    In a steady wind the trolley stands :math:`L w/g` upwind, and the integral (while the
+    reference holds still) takes out what the disturbance estimate misses.
 
 The correction is limited so that :math:`|a_{ref} + u|` stays within the axis's acceleration
 limit and its rate within ``jerk_max_m_s3``, and :math:`|v_{ref} + \\delta v|` within the
