@@ -107,6 +107,24 @@ def pickup() -> None:
             report("settle within +-50 mm, loop off", settle, "(inf)", True, "s")
 
 
+def manual_stop() -> None:
+    print("2b. manual mode: full-speed joystick stop at 10 m, ZV shaper tuned for 12 m")
+    for mode in ("damping", "off"):
+        tr, _ = run_case(scenario("manual-stop", {"sway_control.mode": mode}))
+        rel = tr["rope_length"] * np.sin(tr["trolley_angle"])
+        after = tr["t"] >= 23.0  # the shaped stop from 15 s is over
+        settle = settle_time(tr["t"][after], rel[after], 0.05) - 23.0 if after.any() else 0.0
+        settle = max(settle, 0.0)
+        peak = float(np.abs(rel[after]).max())
+        report(
+            f"{mode}: load off the trolley after the stop, max", peak, "(< 0.05)", peak < 0.05, "m"
+        )
+        if mode == "damping":
+            report(
+                "damping: settle within +-50 mm after the stop", settle, "< 5", settle < 5.0, "s"
+            )
+
+
 def model_errors() -> None:
     print("3. model errors, paper-001 (sway and load error at the end of the move)")
     for label, params in (
@@ -146,35 +164,35 @@ def calm() -> None:
 
 
 def cost() -> None:
-    print("5. cost of the loop per control step (both axes), side by side")
-    from crane_drive.arbitration import Reference, Source
-    from crane_drive.bridge import BridgeParams, DriveBridge, DriveState, SwayReading
-    from crane_sim.model import CraneParams
+    print("5. cost of the estimator and controller per control step and axis")
+    from crane_drive.sway_control import SwayAxisLoop, SwayControlMode
+    from crane_drive.sway_estimator import MeasurementStatus
 
-    crane = CraneParams()
-    times = {}
-    for mode in ("positioning", "off", "positioning", "off"):
-        bridge = DriveBridge(BridgeParams.from_crane(crane, sway_mode=mode))
+    per_call = []
+    for _ in range(5):
+        loop = SwayAxisLoop()
         n = 3000
         start = time.perf_counter()
         for k in range(n):
             t = k * 0.01
-            bridge.on_state(DriveState(t, 0.0, 0.0, 0.0, 0.0, 10.0, 0.0))
-            bridge.on_reference(Source.SHAPER, Reference(t))
-            if k % 5 == 0:
-                bridge.on_sway(SwayReading(t, 1e-4 * math.sin(k), 0.0))
-            bridge.step(t)
-        times.setdefault(mode, []).append((time.perf_counter() - start) / n)
-    on, off = min(times["positioning"]), min(times["off"])
-    per_axis = (on - off) / 2.0 * 1e6
-    report("estimator + controller per step and axis", per_axis, "<= 100", per_axis <= 100, "us")
-    report("bridge step with the loop (both axes)", on * 1e6, "(ref)", True, "us")
-    report("bridge step, loop off (reference sway only)", off * 1e6, "(ref)", True, "us")
+            reading = None
+            if k % 5 == 0 and k >= 5:  # a 20 Hz camera, 50 ms late: a rollback of 5 steps
+                reading = (t - 0.05, 1e-3 * math.sin(0.1 * k), MeasurementStatus.FRESH)
+            loop.step(t, 0.001 * k, 0.1, 10.0, 0.0, 0.1, 0.0, reading, SwayControlMode.POSITIONING)
+        per_call.append((time.perf_counter() - start) / n * 1e6)
+    best, median = min(per_call), float(np.median(per_call))
+    report(
+        f"SwayAxisLoop.step, median of 5 runs (best {best:.1f})",
+        median,
+        "<= 100",
+        median <= 100.0,
+        "us",
+    )
 
 
 def main() -> None:
     start = time.monotonic()
-    for part in (gusty_hold, pickup, model_errors, calm, cost):
+    for part in (gusty_hold, pickup, manual_stop, model_errors, calm, cost):
         part()
     RESULTS.mkdir(exist_ok=True)
     out = {"rows": ROWS, "wall_s": time.monotonic() - start}

@@ -103,3 +103,25 @@ def test_sensor_lost_mid_move_the_move_arrives_and_the_loop_resumes():
     assert w[t > 20.0].min() == pytest.approx(1.0)  # and back in
     rate = np.abs(np.diff(tr["trolley_force"])) / 0.01
     assert rate.max() <= 200_000.0 * 1.0001  # never a force step above the rate limit
+
+
+def test_manual_stop_with_a_mistuned_shaper_is_damped():
+    """Full-speed joystick stop at 10 m, the ZV shaper tuned for a 12 m rope."""
+    residual = {}
+    for mode in ("damping", "off"):
+        tr, _ = run_case(_scenario("manual-stop", {"sway_control.mode": mode}))
+        after = tr["t"] >= 30.0  # the shaped stop (from 15 s) is over by 23 s
+        residual[mode] = np.abs(tr["rope_length"][after] * np.sin(tr["trolley_angle"][after]))
+    assert residual["damping"].max() < 0.05
+    assert residual["damping"].max() < 0.3 * residual["off"].max()
+
+
+@pytest.mark.parametrize("bias", [0.1, -0.1])
+def test_a_rope_reported_ten_percent_off_still_ends_sway_free(bias):
+    tr, result = run_case(
+        _scenario("paper-001", {"sway_control.mode": "positioning", "sim.rope_length_bias": bias})
+    )
+    goal = result["goals"][0]
+    end = tr["t"] >= 0.5 + goal["duration"]
+    assert np.abs(tr["trolley_angle"][end]).max() < 1e-3
+    assert np.abs(tr["load_position"][end] - 25.0).max() < 0.02

@@ -37,6 +37,15 @@ class RunArrays:
     gantry_angle: np.ndarray
     trolley_force: np.ndarray
     gantry_force: np.ndarray
+    #: the sway sensor's reading and the drive's estimate (trolley plane), where recorded;
+    #: ``trolley_angle`` is then the true sway
+    measured_trolley_angle: np.ndarray | None = None
+    estimated_trolley_angle: np.ndarray | None = None
+
+    @property
+    def load_position(self) -> np.ndarray:
+        """The container's position along x [m]: trolley + L sin(angle)."""
+        return self.trolley_position + self.rope_length * np.sin(self.trolley_angle)
 
     @property
     def sway(self) -> np.ndarray:

@@ -83,7 +83,8 @@ class ScenarioPlayer(Node):
         self._period_ns = round(NS_PER_S / scenario.control_rate)
         self._joy_pub = self.create_publisher(JoystickCommand, "joystick", CONTROL_PUB_QOS)
         self.create_subscription(TrolleyState, "trolley_state", self._on_state, CONTROL_QOS)
-        self.create_subscription(SwayAngle, "sway_angle", self._on_sway, CONTROL_QOS)
+        # the summary judges the true sway (the sensor's reading may be held, late or lost)
+        self.create_subscription(SwayAngle, "sway_angle_true", self._on_sway, CONTROL_QOS)
         self.create_subscription(DriveForce, "drive_force", self._on_force, CONTROL_QOS)
         self.move_client = ActionClient(
             self,
@@ -105,6 +106,7 @@ class ScenarioPlayer(Node):
         publishers = {
             "trolley_state": "plant",
             "sway_angle": "plant",
+            "sway_angle_true": "plant",
             "drive_force": "drive",
             "shaper/velocity_reference": "shaper",
             "trajectory/velocity_reference": "trajectory",
@@ -114,6 +116,7 @@ class ScenarioPlayer(Node):
                 missing.append(f"{who} publishing {topic}")
         subscribers = {
             "trolley_state": {"shaper", "trajectory", "drive"},
+            "sway_angle": {"trajectory", "drive"},
             "joystick": {"shaper", "trajectory"} if self.lockstep else {"shaper"},
             "drive_force": {"plant"},
             "shaper/velocity_reference": {"drive"},
@@ -123,6 +126,8 @@ class ScenarioPlayer(Node):
             for topic in (
                 "trolley_state",
                 "sway_angle",
+                "sway_angle_true",
+                "sway_angle_estimate",
                 "drive_force",
                 "joystick",
                 "shaper/velocity_reference",

@@ -24,6 +24,8 @@ def run_from_bag(path: Path) -> tuple[RunArrays, dict[str, Any]]:
     """The run in a bag (states, sway and forces matched by stamp) and its scenario, if any."""
     states: dict[int, Any] = {}
     sway: dict[int, Any] = {}
+    true_sway: dict[int, Any] = {}
+    estimate: dict[int, Any] = {}
     force: dict[int, Any] = {}
     for m in read_messages(path):
         name = m.topic.rsplit("/", 1)[-1]
@@ -31,6 +33,10 @@ def run_from_bag(path: Path) -> tuple[RunArrays, dict[str, Any]]:
             states[m.log_time_ns] = m.msg
         elif name == "sway_angle":
             sway[m.log_time_ns] = m.msg
+        elif name == "sway_angle_true":
+            true_sway[m.log_time_ns] = m.msg
+        elif name == "sway_angle_estimate":
+            estimate[m.log_time_ns] = m.msg
         elif name == "drive_force":
             force[m.log_time_ns] = m.msg
     if not states:
@@ -40,16 +46,21 @@ def run_from_bag(path: Path) -> tuple[RunArrays, dict[str, Any]]:
     def col(source: dict[int, Any], field: str) -> np.ndarray:
         return np.array([getattr(source[k], field) if k in source else math.nan for k in keys])
 
+    # The metrics judge the true sway where the bag has it (a simulated run), not the
+    # sensor's reading (held, late, noisy or lost).
+    truth = true_sway or sway
     run = RunArrays(
         t=np.array(keys) / 1e9,
         trolley_position=col(states, "trolley_position"),
         trolley_velocity=col(states, "trolley_velocity"),
         gantry_position=col(states, "gantry_position"),
         rope_length=col(states, "rope_length"),
-        trolley_angle=np.nan_to_num(col(sway, "trolley_angle")),
-        gantry_angle=np.nan_to_num(col(sway, "gantry_angle")),
+        trolley_angle=np.nan_to_num(col(truth, "trolley_angle")),
+        gantry_angle=np.nan_to_num(col(truth, "gantry_angle")),
         trolley_force=np.nan_to_num(col(force, "trolley")),
         gantry_force=np.nan_to_num(col(force, "gantry")),
+        measured_trolley_angle=col(sway, "trolley_angle") if true_sway else None,
+        estimated_trolley_angle=col(estimate, "trolley_angle") if estimate else None,
     )
     meta: dict[str, Any] = {"scenario": None}
     text = custom_data(path).get("crane.scenario")
@@ -84,10 +95,17 @@ def plot(runs: list[tuple[str, RunArrays]], out_png: Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(5, 1, figsize=(10, 13), sharex=True)
+    fig, ax = plt.subplots(6, 1, figsize=(10, 15), sharex=True)
     for label, r in runs:
         ax[0].plot(r.t, r.trolley_position, label=f"{label} trolley")
         ax[0].plot(r.t, r.gantry_position, "--", label=f"{label} gantry")
+        ax[0].plot(r.t, r.load_position, ":", label=f"{label} load (x)")
+        # the load's position relative to where it is at the end of the run
+        ax[5].plot(r.t, r.load_position - r.load_position[-1], label=f"{label} load x")
+        if r.measured_trolley_angle is not None:
+            ax[2].plot(r.t, r.measured_trolley_angle, ",", alpha=0.5, label=f"{label} sensor")
+        if r.estimated_trolley_angle is not None:
+            ax[2].plot(r.t, r.estimated_trolley_angle, "-.", lw=0.8, label=f"{label} estimate")
         ax[1].plot(r.t, r.trolley_velocity, label=label)
         ax[2].plot(r.t, r.trolley_angle, label=f"{label} trolley")
         ax[2].plot(r.t, r.gantry_angle, "--", label=f"{label} gantry")
@@ -103,6 +121,7 @@ def plot(runs: list[tuple[str, RunArrays]], out_png: Path) -> Path:
             "sway angle [rad]",
             "drive force [kN]",
             "rope length [m]",
+            "load x - its final value [m]",
         ),
         strict=True,
     ):

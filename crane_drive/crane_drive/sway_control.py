@@ -61,6 +61,7 @@ drive's speed loop adds to its :math:`M_{axis} a` feed-forward.
 
 from __future__ import annotations
 
+import bisect
 import enum
 import math
 from dataclasses import dataclass, field
@@ -227,17 +228,32 @@ class GainSchedule:
 
     def __init__(self, params: SwayControlParams) -> None:
         lo, hi, n = params.rope_grid_m
-        self._log_ropes = np.log(np.geomspace(lo, hi, int(n)))
+        log_ropes = np.log(np.geomspace(lo, hi, int(n)))
         g, w = params.gravity_m_s2, params.gains
-        ropes = np.exp(self._log_ropes)
-        self._damping = np.array([damping_gains(el, g, w) for el in ropes]).T
-        self._positioning = np.array([positioning_gains(el, g, w) for el in ropes]).T
+        ropes = np.exp(log_ropes)
+        self._log_ropes = [float(v) for v in log_ropes]
+        # plain lists: one interpolation per step is cheaper without numpy's call overhead
+        self._tables = {
+            SwayControlMode.DAMPING: [damping_gains(el, g, w).tolist() for el in ropes],
+            SwayControlMode.POSITIONING: [positioning_gains(el, g, w).tolist() for el in ropes],
+        }
 
     def gains(self, mode: SwayControlMode, rope_m: float) -> list[float]:
         """Gains of ``mode``'s law at ``rope_m`` (clamped to the grid)."""
-        table = self._positioning if mode is SwayControlMode.POSITIONING else self._damping
+        table = self._tables[
+            SwayControlMode.POSITIONING
+            if mode is SwayControlMode.POSITIONING
+            else SwayControlMode.DAMPING
+        ]
+        xs = self._log_ropes
         x = math.log(max(rope_m, 1e-3))
-        return [float(np.interp(x, self._log_ropes, row)) for row in table]
+        if x <= xs[0]:
+            return list(table[0])
+        if x >= xs[-1]:
+            return list(table[-1])
+        i = bisect.bisect_right(xs, x) - 1
+        f = (x - xs[i]) / (xs[i + 1] - xs[i])
+        return [k0 + f * (k1 - k0) for k0, k1 in zip(table[i], table[i + 1], strict=True)]
 
 
 @dataclass(frozen=True)

@@ -123,6 +123,7 @@ class SwayEstimator:
         self.params = params or EstimatorParams()
         self.counters = EstimatorCounters()
         self._steps: deque[_Step] = deque()
+        self._cache: dict[tuple[float, float, float], tuple[np.ndarray, np.ndarray]] = {}
         self._z = np.zeros(3)
         self._p = self._initial_covariance()
         self._t: float | None = None
@@ -184,26 +185,54 @@ class SwayEstimator:
 
     # ------------------------------------------------------------------ model
     def _transition(self, rope: float, rope_rate: float, dt: float) -> tuple[np.ndarray, ...]:
-        """Linearized transition (about theta = 0) and process noise of one step."""
+        """Linearized transition (about theta = 0) and process noise of one step.
+
+        :math:`\\Phi = I + Ah + A^2h^2/2 + A^3h^3/6` of
+        :math:`A = [[0, 1, 0], [a, b, c], [0, 0, 0]]`, :math:`a = -g/L`,
+        :math:`b = -2\\dot L/L`, :math:`c = 1/L`, written out (a control step is a few
+        hundredths of the sway period, so the fourth-order term is below 1e-7). Cached: a
+        rollback and a constant rope reuse the same steps.
+        """
+        key = (rope, rope_rate, dt)
+        hit = self._cache.get(key)
+        if hit is not None:
+            return hit
         g = self.params.gravity_m_s2
-        a = np.array(
-            [[0.0, 1.0, 0.0], [-g / rope, -2.0 * rope_rate / rope, 1.0 / rope], [0.0, 0.0, 0.0]]
+        a, b, c = -g / rope, -2.0 * rope_rate / rope, 1.0 / rope
+        h = dt
+        h2, h3 = h * h / 2.0, h * h * h / 6.0
+        # rows of A^2 and A^3 (their last rows are zero)
+        a2_0 = (a, b, c)
+        a2_1 = (a * b, a + b * b, b * c)
+        a3_0 = a2_1
+        a3_1 = ((a + b * b) * a, a * b + (a + b * b) * b, (a + b * b) * c)
+        phi = np.array(
+            [
+                [
+                    1.0 + a2_0[0] * h2 + a3_0[0] * h3,
+                    h + a2_0[1] * h2 + a3_0[1] * h3,
+                    a2_0[2] * h2 + a3_0[2] * h3,
+                ],
+                [
+                    a * h + a2_1[0] * h2 + a3_1[0] * h3,
+                    1.0 + b * h + a2_1[1] * h2 + a3_1[1] * h3,
+                    c * h + a2_1[2] * h2 + a3_1[2] * h3,
+                ],
+                [0.0, 0.0, 1.0],
+            ]
         )
-        ad = a * dt
-        phi = np.eye(3) + ad @ (np.eye(3) + ad @ (np.eye(3) + ad / 3.0) / 2.0)
         qr, qw = self.params.rate_noise_psd, self.params.disturbance_psd
         # Q of white noise on the rate and on w, to second order in dt
         q = np.array(
             [
                 [qr * dt**3 / 3.0, qr * dt**2 / 2.0, 0.0],
-                [
-                    qr * dt**2 / 2.0,
-                    qr * dt + qw * dt**3 / (3.0 * rope * rope),
-                    qw * dt**2 / (2 * rope),
-                ],
-                [0.0, qw * dt**2 / (2.0 * rope), qw * dt],
+                [qr * dt**2 / 2.0, qr * dt + qw * dt**3 * c * c / 3.0, qw * dt**2 * c / 2.0],
+                [0.0, qw * dt**2 * c / 2.0, qw * dt],
             ]
         )
+        if len(self._cache) > 256:
+            self._cache.clear()
+        self._cache[key] = (phi, q)
         return phi, q
 
     def _propagate(self, z, p, u, rope, rope_rate, dt):
