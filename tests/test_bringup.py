@@ -11,6 +11,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 pytestmark = pytest.mark.integration
@@ -418,3 +419,32 @@ def test_koper_demo_move_arrives_within_a_centimetre_next_to_the_travel_limit(tm
     assert goal["status"] == "succeeded"
     baseline = summary["koper-demo-baseline"]["metrics"]["phases"]["travel-to-truck"]
     assert baseline["residual_sway_rad"] > 10 * travel["residual_sway_rad"]
+
+
+def test_closed_loop_in_wind_live_lockstep_equals_offline_to_the_bit(tmp_path):
+    """The loop on (positioning), a noisy 20 Hz camera with latency, gusts: live = offline."""
+    from crane_bringup.bag import read_messages
+    from crane_bringup.report import run_from_bag
+
+    args = ("paper-001-wind", "--duration", "12", "--no-compare", "--record")
+    live = _run("crane-bringup", *args, str(tmp_path / "live"))
+    assert live.returncode == 0, live.stdout + live.stderr
+    offline = _run("crane-offline", *args, str(tmp_path / "offline"))
+    assert offline.returncode == 0, offline.stdout + offline.stderr
+    a, _ = run_from_bag(tmp_path / "live")
+    b, _ = run_from_bag(tmp_path / "offline")
+    assert len(a.t) == len(b.t) >= 1201
+    for field in (
+        "trolley_position",
+        "trolley_angle",
+        "measured_trolley_angle",
+        "estimated_trolley_angle",
+        "trolley_force",
+        "gantry_force",
+    ):
+        np.testing.assert_array_equal(getattr(a, field), getattr(b, field), err_msg=field)
+    # the loop acted: its estimate is there and the camera's readings are held between frames
+    statuses = [
+        m.msg.status for m in read_messages(tmp_path / "live") if m.topic.endswith("/sway_angle")
+    ]
+    assert statuses.count(1) > 3 * statuses.count(0) > 0

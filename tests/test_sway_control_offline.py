@@ -47,7 +47,7 @@ def test_offcentre_pickup_is_damped_and_the_trolley_comes_back():
         rel = tr["rope_length"] * np.sin(tr["trolley_angle"])  # load relative to trolley [m]
         results[mode] = (_settle_time(tr["t"], rel, 0.05), tr)
     settle, tr = results["damping"]
-    assert settle < 7.0
+    assert settle < 5.0
     later = tr["t"] >= 15.0
     assert np.abs(tr["trolley_position"][later]).max() < 0.1
     assert np.abs(tr["trolley_velocity"][later]).max() < 0.05

@@ -102,17 +102,23 @@ class ControlGains:
     point, :math:`L\\varphi` [m], so one set of weights fits every rope length.
     """
 
-    #: damping: trolley offset from the reference [m], its speed [m/s]
+    #: damping: trolley offset from the reference [m], its speed [m/s], the load's
+    #: displacement relative to the suspension point [m] and its speed [m/s], the correction
+    #: [m/s^2] (tuned on the off-centre pickup: 0.05 rad at 10 m out within 5 s)
     trolley_offset_m: float = 0.5
     trolley_speed_m_s: float = 0.5
-    #: both: load displacement relative to the suspension point [m] and its speed [m/s]
+    damping_sway_offset_m: float = 0.045
+    damping_sway_speed_m_s: float = 0.1
+    damping_correction_m_s2: float = 0.4
+    #: positioning: the load's displacement relative to the suspension point and its speed
+    #: (tuned on the gusty hold at 10-30 m)
     sway_offset_m: float = 0.045
     sway_speed_m_s: float = 0.056
     #: positioning: load position error [m], its speed [m/s], its integral [m s]
     load_offset_m: float = 0.11
     load_speed_m_s: float = 0.15
     load_integral_m_s: float = 0.62
-    #: the correction's acceleration [m/s^2]
+    #: positioning: the correction's acceleration [m/s^2]
     correction_m_s2: float = 0.2
 
 
@@ -191,11 +197,11 @@ def damping_gains(rope_m: float, g: float, w: ControlGains) -> np.ndarray:
         [
             1.0 / w.trolley_offset_m**2,
             1.0 / w.trolley_speed_m_s**2,
-            (el / w.sway_offset_m) ** 2,
-            (el / w.sway_speed_m_s) ** 2,
+            (el / w.damping_sway_offset_m) ** 2,
+            (el / w.damping_sway_speed_m_s) ** 2,
         ]
     )
-    return _lqr(a, b, q, 1.0 / w.correction_m_s2**2)
+    return _lqr(a, b, q, 1.0 / w.damping_correction_m_s2**2)
 
 
 def positioning_gains(rope_m: float, g: float, w: ControlGains) -> np.ndarray:
