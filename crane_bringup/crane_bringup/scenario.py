@@ -142,9 +142,8 @@ class Scenario:
             ),
             compare={},
         )
-        if "sway_control" in self.compare:
-            base = base.with_sway_control(self.compare["sway_control"])
-        return base
+        # without anti-sway means without the closed loop too, unless compare says otherwise
+        return base.with_sway_control(self.compare.get("sway_control", "off"))
 
     def phases(self) -> list[tuple[str, float, float]]:
         """(name, start, end) of every named phase, in order."""

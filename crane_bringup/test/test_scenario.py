@@ -15,7 +15,17 @@ from crane_bringup.scenario import (
     parse,
 )
 
-INSTALLED = ["koper-demo", "paper-000", "paper-001", "paper-001-35m", "paper-001-lowering"]
+INSTALLED = [
+    "koper-demo",
+    "koper-demo-windy",
+    "paper-000",
+    "paper-001",
+    "paper-001-35m",
+    "paper-001-lowering",
+    "paper-001-wind",
+    "offcentre-pickup",
+    "manual-stop",
+]
 
 
 @pytest.mark.parametrize("name", INSTALLED)
@@ -107,3 +117,27 @@ def test_a_shorter_duration_drops_the_events_past_it_and_still_round_trips():
     assert parse(yaml.safe_load(dump(s))).timeline == s.timeline
     with pytest.raises(ScenarioError, match="positive"):
         s.with_duration(-1.0)
+
+
+def test_baselines_and_the_sway_control_override():
+    doc = {
+        "name": "b",
+        "duration": 5.0,
+        "shaper": {"kind": "zv"},
+        "compare": {"sway_control": "off"},
+        "initial": {"trolley_angle": 0.05, "trolley_rate": -0.01},
+    }
+    sc = parse(doc)
+    assert sc.initial == {"trolley_angle": 0.05, "trolley_rate": -0.01}
+    base = sc.baseline()
+    # only the loop is named: the open-loop stages stay, the loop goes off
+    assert (base.shaper_kind, base.planner_profile) == ("zv", sc.planner_profile)
+    assert base.params["sway_control.mode"] == "off"
+    # a baseline without anti-sway is without the closed loop too
+    plain = parse({**doc, "compare": {"shaper": "none"}}).baseline()
+    assert plain.shaper_kind == "none" and plain.params["sway_control.mode"] == "off"
+    assert sc.with_sway_control("damping").params["sway_control.mode"] == "damping"
+    with pytest.raises(ScenarioError, match="sway_control"):
+        sc.with_sway_control("loose")
+    with pytest.raises(ScenarioError, match="compare.sway_control"):
+        parse({**doc, "compare": {"sway_control": "loose"}})
