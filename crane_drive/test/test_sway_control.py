@@ -246,3 +246,28 @@ def test_params_are_validated():
         SwayControlParams(accel_max_m_s2=0.0)
     with pytest.raises(ValueError, match="gains.load_offset_m"):
         SwayControlParams(gains=ControlGains(load_offset_m=-1.0))
+
+
+def test_bridge_warns_while_the_loop_is_out_and_counts_on_diagnostics():
+    from crane_drive.arbitration import Reference, Source
+    from crane_drive.bridge import BridgeParams, DriveBridge, DriveState, SwayReading
+
+    bridge = DriveBridge(BridgeParams(sway_mode=SwayControlMode.POSITIONING))
+    levels, notes = [], []
+    for k in range(300):
+        t = 0.01 * k
+        bridge.on_state(DriveState(t, rope_length=10.0))
+        bridge.on_reference(Source.SHAPER, Reference(t, enabled=False))
+        if 100 <= k < 200 and k % 5 == 0:  # the camera sees the load for one second
+            bridge.on_sway(SwayReading(t, 1e-4 * math.sin(k), 0.0, age_s=0.0))
+        cmd = bridge.step(t)
+        levels.append(cmd.level)
+        notes.append(cmd.sway_note)
+    assert levels[50] == 1 and "trolley no_measurement" in notes[50]
+    assert levels[180] == 0 and notes[180] == ""
+    assert levels[299] == 1  # lost again after max_age_s
+    counters = bridge.sway_counters()
+    assert counters["trolley_estimator_accepted"] == 20
+    assert "trolley_sway_saturated_steps" in counters
+    # a reading not newer than the last one is not applied twice
+    assert not bridge.on_sway(SwayReading(1.0, 0.0, 0.0))
