@@ -24,26 +24,14 @@ import json
 import math
 import pathlib
 import time
-from dataclasses import replace
 
 import numpy as np
 
-from crane_bringup import paths
 from crane_bringup.offline import run_case
-from crane_bringup.scenario import load
+from crane_bringup.scenario import variant as scenario
 
 RESULTS = pathlib.Path(__file__).parent / "results"
 ROWS: list[dict] = []
-
-
-def scenario(name, params=None, initial=None):
-    sc = load(paths.scenario_path(name))
-    return replace(
-        sc,
-        params={**sc.params, **(params or {})},
-        initial={**sc.initial, **(initial or {})},
-        compare={},
-    )
 
 
 def report(name: str, value: float, target: str, ok: bool, unit: str = "") -> None:

@@ -5,32 +5,14 @@ must be worse there: the tests fail when the loop is switched off."""
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from crane_bringup import paths
 from crane_bringup.offline import run_case
-from crane_bringup.scenario import load
+from crane_bringup.scenario import variant
 
-CAMERA = {
-    "sim.sensor_rate": 20.0,
-    "sim.sensor_latency": 0.05,
-    "sim.sensor_angle_noise": 0.001,
-    "sim.sensor_seed": 3,
-}
-
-
-def _scenario(name: str, params=None, initial=None, **changes):
-    sc = load(paths.scenario_path(name))
-    return replace(
-        sc,
-        params={**sc.params, **(params or {})},
-        initial={**sc.initial, **(initial or {})},
-        compare={},
-        **changes,
-    )
+_scenario = variant
 
 
 def _settle_time(t, y, band):

@@ -36,6 +36,10 @@ SHAPER_KINDS = ("none", "zv", "zvd", "zvdd", "mzv", "ei", "ei2", "ei3")
 DRIVE_MODES = ("speed", "force")
 PLANNERS = ("jerk_limited", "harmonic", "plain")
 SWAY_CONTROL_MODES = ("off", "damping", "positioning")
+#: the axes a move_to goal names
+MOVE_KEYS = ("trolley_position", "gantry_position", "rope_length")
+#: the plant's initial state a scenario may set (its initial.* parameters)
+INITIAL_KEYS = (*MOVE_KEYS, "trolley_angle", "trolley_rate", "gantry_angle", "gantry_rate")
 _TOP = {
     "name",
     "description",
@@ -225,15 +229,7 @@ def _event(where: str, raw: Any, duration: float) -> Event:
         m = _mapping(
             f"{where}.move_to",
             entry["move_to"],
-            {
-                "trolley_position",
-                "gantry_position",
-                "rope_length",
-                "trolley_angle",
-                "trolley_rate",
-                "gantry_angle",
-                "gantry_rate",
-            },
+            set(MOVE_KEYS),
         )
         if not m:
             raise ScenarioError(f"{where}.move_to needs at least one target")
@@ -271,15 +267,7 @@ def parse(data: Any, source: Path | None = None) -> Scenario:
         initial = _mapping(
             f"{label}: initial",
             top.get("initial"),
-            {
-                "trolley_position",
-                "gantry_position",
-                "rope_length",
-                "trolley_angle",
-                "trolley_rate",
-                "gantry_angle",
-                "gantry_rate",
-            },
+            set(INITIAL_KEYS),
         )
         compare = _mapping(
             f"{label}: compare", top.get("compare"), {"shaper", "planner", "sway_control"}
@@ -319,6 +307,22 @@ def parse(data: Any, source: Path | None = None) -> Scenario:
         raise
     except (TypeError, ValueError) as exc:
         raise ScenarioError(f"{label}: {exc}") from exc
+
+
+def variant(
+    name: str, params: dict[str, Any] | None = None, initial: dict[str, float] | None = None
+) -> Scenario:
+    """An installed scenario (or a file) with ``params`` and ``initial`` merged over its own
+    and no baseline: one case of a benchmark or a test."""
+    from crane_bringup import paths
+
+    sc = load(paths.scenario_path(name))
+    return replace(
+        sc,
+        params={**sc.params, **(params or {})},
+        initial={**sc.initial, **(initial or {})},
+        compare={},
+    )
 
 
 def load(path: Path) -> Scenario:

@@ -141,3 +141,6 @@ def test_baselines_and_the_sway_control_override():
         sc.with_sway_control("loose")
     with pytest.raises(ScenarioError, match="compare.sway_control"):
         parse({**doc, "compare": {"sway_control": "loose"}})
+    # the sway is a plant's initial state, not a goal
+    with pytest.raises(ScenarioError, match="trolley_angle"):
+        parse({**doc, "timeline": [{"t": 0.0, "move_to": {"trolley_angle": 0.1}}]})
