@@ -130,6 +130,18 @@ class ValidatedParameters:
         return SetParametersResult(successful=True)
 
 
+def level_byte(level: int | bytes) -> bytes:
+    """A diagnostic level (0 OK, 1 WARN, 2 ERROR, 3 STALE) as the ``byte`` the field holds.
+
+    The cores speak ints; DiagnosticStatus.level is a ``byte`` field, which takes ``bytes``
+    (an int there went out as garbage levels such as 45 or 129).
+    """
+    value = level[0] if isinstance(level, bytes | bytearray) else int(level)
+    if not 0 <= value <= 3:
+        raise ValueError(f"diagnostic level {level!r} is not 0 (OK) .. 3 (STALE)")
+    return bytes([value])
+
+
 class Diagnostics:
     """Publishes this node's status on /diagnostics (diagnostic_msgs) once a second.
 
@@ -153,7 +165,7 @@ class Diagnostics:
     def publish(self) -> None:
         level, message, values = self._report()
         status = DiagnosticStatus(
-            level=level,
+            level=level_byte(level),
             name=self._name,
             message=message,
             hardware_id=self._name,
