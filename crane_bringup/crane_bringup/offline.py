@@ -55,8 +55,9 @@ def run_offline(
 ) -> dict[str, Any]:
     """Run the scenario; return metrics and goal outcomes (and write the bag if asked).
 
-    ``trace``, if given, receives per step the true state (``TRACE_FIELDS``): what benchmarks
-    and tests judge a controller on, never its own estimate.
+    ``trace``, if given, receives per step the true state (and the sensor's reading, the
+    loop's estimate and weight, the forces) by name: what benchmarks and tests judge a
+    controller on, never its own estimate.
     """
     from rclpy.serialization import serialize_message
     from rosgraph_msgs.msg import Clock
@@ -122,7 +123,7 @@ def run_offline(
         truth = plant.true_output()
         write("sway_angle", sway, ns)
         write("trolley_state", state, ns)
-        write("sway_angle_true", true_sway_message(truth, clock.clock, "crane"), ns)
+        write("sway_angle_true", true_sway_message(plant.true_sway(), clock.clock, "crane"), ns)
         # The operator and the dispatcher (what the player node does).
         for action in timeline.due(t):
             if isinstance(action, JoystickAction):

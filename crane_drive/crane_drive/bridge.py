@@ -487,7 +487,6 @@ class DriveBridge:
                 axis.guard.reset()
                 # back on feedback: the new reference chain starts from the measured speed
                 axis.v_prev = None
-                axis.sway.reset()
             self._open_loop = open_loop
         if decision.source is Source.TRAJECTORY and decision.status is DriveStatus.MOVE:
             self._positioning = True
@@ -506,8 +505,9 @@ class DriveBridge:
                 events.append(f"{name}:{event}")
                 self.counters.soft_limit_stops += 1
             forces[name], refs[name] = force, ref
-            if axis.sway_command is None:
-                axis.sway.reset()  # force mode or open loop: the loop starts anew after
+            if axis.sway_command is None and axis.sway.started:
+                # force mode or open loop: the loop starts anew when it runs again
+                axis.sway.reset()
             # open loop the CM speed is integrated from the applied force
             if v_meas is None:
                 axis.v_est += force * dt / axis.params.total_mass_kg

@@ -330,7 +330,6 @@ class SwayAxisLoop:
         self._v_meas_prev = 0.0
         self._theta_r = 0.0
         self._rate_r = 0.0
-        self._a_ref_prev = 0.0
         self._v_ref_prev = 0.0
         self._x_r: float | None = None
         self._dv = 0.0  # the correction's speed [m/s]
@@ -345,6 +344,11 @@ class SwayAxisLoop:
         """Forget the motion (after the drive lost its feedback); the estimator starts anew."""
         self.estimator.reset()
         self._reset_motion()
+
+    @property
+    def started(self) -> bool:
+        """Whether the loop has stepped since it was made or reset."""
+        return self._t is not None
 
     @property
     def weight(self) -> float:
@@ -388,7 +392,7 @@ class SwayAxisLoop:
             dt = 0.0
             if self._t is None:
                 self._x_r = position_m
-                self._v_ref_prev, self._a_ref_prev = v_ref_m_s, a_ref_m_s2
+                self._v_ref_prev = v_ref_m_s
         else:
             dt = t_s - self._t
         if dt > 0.0:
@@ -410,7 +414,7 @@ class SwayAxisLoop:
             est.measure(reading[0], reading[1], reading[2])
         self._t = t_s
         self._v_meas_prev = velocity_m_s
-        self._v_ref_prev, self._a_ref_prev = v_ref_m_s, a_ref_m_s2
+        self._v_ref_prev = v_ref_m_s
 
         # --- weight: fade in once healthy for recover_time_s, out when not
         healthy = mode is not SwayControlMode.OFF and est.health(t_s) is EstimatorHealth.OK

@@ -22,21 +22,33 @@ def output_messages(out: PlantOutput, stamp, frame_id: str) -> tuple[TrolleyStat
         rope_length=out.rope_length,
         rope_rate=out.rope_rate,
     )
-    sway = SwayAngle(
-        trolley_angle=out.trolley_angle,
-        trolley_rate=out.trolley_rate,
-        gantry_angle=out.gantry_angle,
-        gantry_rate=out.gantry_rate,
-        status=out.sway_status,
-        age=out.sway_age,
+    state.header.stamp = stamp
+    state.header.frame_id = frame_id
+    sway = _sway_message(
+        (out.trolley_angle, out.trolley_rate, out.gantry_angle, out.gantry_rate),
+        out.sway_status,
+        out.sway_age,
+        stamp,
+        frame_id,
     )
-    for msg in (state, sway):
-        msg.header.stamp = stamp
-        msg.header.frame_id = frame_id
     return state, sway
 
 
-def true_sway_message(out: PlantOutput, stamp, frame_id: str) -> SwayAngle:
-    """The exact sway of ``out`` (a ``true_output``) for ``sway_angle_true``."""
-    _, sway = output_messages(out, stamp, frame_id)
-    return sway
+def true_sway_message(sway: tuple[float, float, float, float], stamp, frame_id: str) -> SwayAngle:
+    """``sway_angle_true``: the exact sway ``CranePlant.true_sway()``, FRESH with age 0."""
+    return _sway_message(sway, SwayAngle.STATUS_FRESH, 0.0, stamp, frame_id)
+
+
+def _sway_message(sway, status: int, age: float, stamp, frame_id: str) -> SwayAngle:
+    trolley_angle, trolley_rate, gantry_angle, gantry_rate = sway
+    msg = SwayAngle(
+        trolley_angle=trolley_angle,
+        trolley_rate=trolley_rate,
+        gantry_angle=gantry_angle,
+        gantry_rate=gantry_rate,
+        status=status,
+        age=age,
+    )
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    return msg

@@ -434,6 +434,13 @@ class CranePlant:
         )
         return self._output(r.sample, r.noise, r.status, r.age, 1.0 + self._params.rope_length_bias)
 
+    def true_sway(self) -> tuple[float, float, float, float]:
+        """The exact sway now in the contract terms ``(trolley_angle, trolley_rate,
+        gantry_angle, gantry_rate)``: what :meth:`true_output` holds, without computing the
+        accelerations (the plant node publishes it every step)."""
+        s = self._s
+        return dynamics.cardan_to_contract(s[IA], s[IB], s[IWA], s[IWB], xp=math)
+
     def true_output(self) -> PlantOutput:
         """Contract quantities now without the sensor model (exact sway and rope)."""
         s = self._s

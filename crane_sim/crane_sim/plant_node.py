@@ -260,9 +260,7 @@ class PlantNode(Node):
         state, sway = output_messages(out, clock.clock, self._frame)
         self._sway_pub.publish(sway)  # first: a real-time drive answers on the state
         self._state_pub.publish(state)
-        self._true_pub.publish(
-            true_sway_message(self._plant.true_output(), clock.clock, self._frame)
-        )
+        self._true_pub.publish(true_sway_message(self._plant.true_sway(), clock.clock, self._frame))
         self._published_ns = ns
         if self._mode == "lockstep":
             self._barrier.open(ns, wall_now())
