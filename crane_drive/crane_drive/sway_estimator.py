@@ -364,5 +364,7 @@ class SwayEstimator:
         self._p = p0.copy()
 
     def reset(self) -> None:
-        """Forget everything (as new)."""
+        """Forget the estimate (as new); the counters go on, as /diagnostics counts do."""
+        counters = self.counters
         self.__init__(self.params)
+        self.counters = counters

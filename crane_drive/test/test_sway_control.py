@@ -271,3 +271,14 @@ def test_bridge_warns_while_the_loop_is_out_and_counts_on_diagnostics():
     assert "trolley_sway_saturated_steps" in counters
     # a reading not newer than the last one is not applied twice
     assert not bridge.on_sway(SwayReading(1.0, 0.0, 0.0))
+
+
+def test_a_reset_forgets_the_estimate_but_keeps_the_counts():
+    est = SwayEstimator(EstimatorParams(angle_noise_rad=1e-3))
+    _swing(est, 2.0, noise=1e-3)
+    est.measure(2.0, math.nan)
+    accepted = est.counters.accepted
+    assert accepted > 0
+    est.reset()
+    assert est.health() is EstimatorHealth.NO_MEASUREMENT and est.angle == 0.0
+    assert (est.counters.accepted, est.counters.non_finite) == (accepted, 1)
