@@ -5,7 +5,9 @@ and is judged on the plant's true state, each next to the same case with the loo
 
 1. Gusty hold (paper-001-wind: 3 kN steady, 1.5 kN gusts, 3 s correlation; camera 20 Hz,
    50 ms, 1 mrad): load position error over the 30 s hold at the target, and sway std,
-   at ropes 10, 20 and 30 m.
+   at ropes 10, 20 and 30 m, each beside its bound: the load error of the LQG hold
+   (``crane_drive.sway_bound``) that spends the same acceleration, and the sway a held
+   load must keep (theta = (w - load acceleration) / g, so std theta ~ std w / g).
 2. Off-centre pickup (0.05 rad at 10 m, at rest): time until the load stays within 50 mm of
    the trolley; the trolley's offset from 15 s on.
 3. Model errors on paper-001 (rope reported 10 % off, payload 50 % off): sway and load
@@ -46,38 +48,92 @@ def settle_time(t, y, band):
     return math.inf if outside[-1] == len(y) - 1 else float(t[outside[-1] + 1])
 
 
+LOAD_KG = 30_000.0  # paper-001-wind's payload (payload_mass_factor 1)
+G = 9.81
+
+
 def gusty_hold() -> None:
     print("1. gusty hold at the target (30 s), true load position")
+    print("   bound: the LQG hold (crane_drive.sway_bound) with the same camera and gusts")
+    from crane_drive.sway_bound import bound_at_accel
+
+    gusts = {"gust_std_m_s2": 1500.0 / LOAD_KG, "gust_time_s": 3.0, "angle_noise_rad": 1e-3}
     for rope in (10.0, 20.0, 30.0):
         stats = {}
         for mode in ("positioning", "off"):
             tr, _ = run_case(
                 scenario("paper-001-wind", {"sway_control.mode": mode}, {"rope_length": rope})
             )
-            hold = (tr["t"] >= 40.0) & (tr["t"] <= 70.0)
+            t = tr["t"]
+            hold = (t >= 40.0) & (t <= 70.0)
             err = tr["load_position"][hold] - 25.0
-            stats[mode] = (
-                float(np.abs(err).max()),
-                float(np.sqrt(np.mean(err**2))),
-                float(np.std(tr["trolley_angle"][hold])),
-            )
+            accel = np.gradient(tr["trolley_velocity"], t)[hold]
+            theta = tr["trolley_angle"][hold]
+            w = tr["wind_force"][hold] / LOAD_KG
+            stats[mode] = {
+                "max": float(np.abs(err).max()),
+                "rms": float(np.sqrt(np.mean(err**2))),
+                "accel": float(np.std(accel)),
+                "sway": float(np.std(theta)),
+                # theta - w/g = -(load acceleration)/g: the swing about the gusts' lean
+                "swing": float(np.std(theta - w / G)),
+                "lean": float(np.std(w)) / G,
+                "gust": float(np.std(w)),
+            }
         c, o = stats["positioning"], stats["off"]
+        best = bound_at_accel(rope, c["accel"], **gusts)
+        limit = bound_at_accel(rope, 0.1, **gusts)  # 3 sigma at the 0.3 m/s^2 limit
         report(
-            f"L={rope:.0f} m: load error max, closed (open {o[0]:.3f})",
-            c[0],
+            f"L={rope:.0f} m: load error max, closed (open {o['max']:.3f})",
+            c["max"],
             "<= 0.1",
-            c[0] <= 0.1,
+            c["max"] <= 0.1,
             "m",
         )
         report(
-            f"L={rope:.0f} m: load error rms, closed (open {o[1]:.3f})",
-            c[1],
+            f"L={rope:.0f} m: load error rms, closed (open {o['rms']:.3f})",
+            c["rms"],
             "<= 0.03",
-            c[1] <= 0.03,
+            c["rms"] <= 0.03,
             "m",
         )
-        ratio = o[2] / c[2]
-        report(f"L={rope:.0f} m: sway std open / closed", ratio, ">= 10", ratio >= 10.0, "x")
+        report(
+            f"L={rope:.0f} m: ... LQG bound at the same accel rms {c['accel']:.3f} m/s^2",
+            best.error_rms_m,
+            "(bound)",
+            True,
+            "m",
+        )
+        report(
+            f"L={rope:.0f} m: ... LQG bound at 0.1 m/s^2 rms (3 sigma = limit)",
+            limit.error_rms_m,
+            "(bound)",
+            True,
+            "m",
+        )
+        ratio = c["rms"] / best.error_rms_m
+        report(f"L={rope:.0f} m: load error rms / bound", ratio, "<= 1.5", ratio <= 1.5, "x")
+        # the 30 s window's gusts are one draw of the process: the bound for their own std
+        drawn = bound_at_accel(rope, c["accel"], **{**gusts, "gust_std_m_s2": c["gust"]})
+        report(
+            f"L={rope:.0f} m: ... bound for this window's gusts (std {c['gust']:.3f} m/s^2)",
+            drawn.error_rms_m,
+            "(bound)",
+            True,
+            "m",
+        )
+        sway = o["sway"] / c["sway"]
+        cap = o["sway"] / c["lean"]
+        report(f"L={rope:.0f} m: sway std open / closed", sway, ">= 10", sway >= 10.0, "x")
+        report(
+            f"L={rope:.0f} m: ... most a held load allows, open / (std w)/g",
+            cap,
+            "(bound)",
+            True,
+            "x",
+        )
+        swing = o["swing"] / c["swing"]
+        report(f"L={rope:.0f} m: swing (theta - w/g) std open / closed", swing, "(ref)", True, "x")
 
 
 def pickup() -> None:

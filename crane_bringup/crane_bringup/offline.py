@@ -268,6 +268,7 @@ def run_offline(
                 ("loop_weight", est.weight if est else math.nan),
                 ("trolley_force", cmd.trolley_force_n),
                 ("gantry_force", cmd.gantry_force_n),
+                ("wind_force", plant.wind_force()[0]),
             ):
                 trace.setdefault(key, []).append(value)
         prev_t = t

@@ -434,6 +434,12 @@ class CranePlant:
         )
         return self._output(r.sample, r.noise, r.status, r.age, 1.0 + self._params.rope_length_bias)
 
+    def wind_force(self) -> tuple[float, float]:
+        """The wind's force on the load over the last step, steady part plus gust,
+        ``(x, y)`` [N]: ground truth for evaluation (a controller never sees it)."""
+        p = self._params
+        return p.wind_force + self._gust_now[0], p.wind_force_y + self._gust_now[1]
+
     def true_sway(self) -> tuple[float, float, float, float]:
         """The exact sway now in the contract terms ``(trolley_angle, trolley_rate,
         gantry_angle, gantry_rate)``: what :meth:`true_output` holds, without computing the

@@ -236,6 +236,23 @@ def test_gusts_are_deterministic_given_seed():
     assert abs(oa.gantry_angle) > 1e-5  # the gusts act along y too
 
 
+def test_wind_force_reports_the_steady_part_plus_the_gust_that_acted():
+    steady = CranePlant(CraneParams(wind_force=3e3, wind_force_y=-1e3))
+    steady.advance(0.0, 0.0, 0.0, 0.5)
+    assert steady.wind_force() == (3e3, -1e3)
+    p = CraneParams(wind_force=3e3, wind_gust_std=1.5e3, wind_seed=2)
+    plant = CranePlant(p)
+    gusts = GustGenerator(p.wind_gust_std, p.wind_gust_time_constant, p.dt, p.wind_seed)
+    seen = []
+    for _ in range(20):
+        plant.advance(0.0, 0.0, 0.0, 0.01)
+        seen.append(plant.wind_force())
+    gx, gy = gusts.take(len(seen) * round(0.01 / p.dt))
+    step = round(0.01 / p.dt)
+    assert_allclose([s[0] for s in seen], 3e3 + np.array(gx[step - 1 :: step]), rtol=1e-12)
+    assert_allclose([s[1] for s in seen], np.array(gy[step - 1 :: step]), rtol=1e-12)
+
+
 def test_gust_generator_statistics_and_chunking():
     sigma, tau, dt = 1000.0, 0.5, 0.01
     gen = GustGenerator(sigma, tau, dt, seed=1)
