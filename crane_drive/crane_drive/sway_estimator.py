@@ -60,8 +60,11 @@ class EstimatorParams:
     angle_noise_rad: float = 1e-3  #: std of the measured angle's noise
     #: white acceleration noise on the angle's rate [(rad/s^2)^2 s]: what the model misses
     rate_noise_psd: float = 1e-5
-    #: random-walk intensity of the disturbance [(m/s^2)^2 / s]
-    disturbance_psd: float = 3e-4
+    #: random-walk intensity of the disturbance [(m/s^2)^2 / s]: the gusts' own, 2 sigma^2 / tau
+    #: for 1.5 kN std on 30 t over 3 s (measured better on the gusty hold at 10-30 m than
+    #: the 3e-4 the gains were first tuned with: rms 0.056/0.093/0.111 m against
+    #: 0.069/0.127/0.138 m, every other figure of bench_sway_control unchanged)
+    disturbance_psd: float = 1.7e-3
     gate_sigma: float = 6.0  #: innovations beyond this many standard deviations are outliers
     relock_after: int = 6  #: outliers in a row after which the covariance is widened
     stuck_after: int = 4  #: identical fresh readings in a row that make a stuck sensor
