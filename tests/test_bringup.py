@@ -181,6 +181,7 @@ def _start_bringup(
         stderr=subprocess.PIPE,
         text=True,
         env=os.environ.copy(),
+        start_new_session=True,  # its own process group, as a terminal's job is
     )
     deadline = time.monotonic() + 60
     for line in proc.stdout:
@@ -311,6 +312,39 @@ def test_recorder_killed_with_sigkill_leaves_a_readable_bag(tmp_path):
     assert recovered.returncode == 0, recovered.stderr
     counts = _counts_rosbags(tmp_path / "clean")
     assert counts["/crane/trolley_state"] == data["topics"]["/crane/trolley_state"]["count"]
+
+
+@pytest.mark.parametrize("mode", ["--lockstep", "--real-time"])
+def test_ctrl_c_to_the_whole_group_stops_every_node_cleanly(tmp_path, mode):
+    """What a terminal does: SIGINT to every process of the job at once (the bringup then
+    sends its own SIGINT to each node too). Before, nodes aborted inside the EventsExecutor
+    ("Fatal Python error: Aborted") and the recorder could die inside bag.close()."""
+    bag, logs = tmp_path / "bag", tmp_path / "logs"
+    proc, _ = _start_bringup(
+        tmp_path, mode, "--record", str(bag), "--keep-logs", str(logs), scenario="koper-demo"
+    )
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:  # mid-run: the bag has its first flushes
+        mcap_files = list(bag.glob("*.mcap"))
+        if mcap_files and mcap_files[0].stat().st_size > 100_000:
+            break
+        time.sleep(0.1)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "interrupted; every node stopped" in err
+    node_logs = sorted(logs.glob("*-logs/*.log"))
+    assert {p.stem for p in node_logs} == {"plant", "shaper", "trajectory", "drive", "recorder"}
+    for log in node_logs:
+        text = log.read_text()
+        for bad in ("Traceback", "Fatal Python error", "terminate called", "Error"):
+            assert bad not in text, f"{log.name}: {bad}\n{text[-2000:]}"
+    assert (bag / "metadata.yaml").exists()
+    info = _run("crane-bag", "info", str(bag), "--json")
+    assert info.returncode == 0, info.stderr
+    data = json.loads(info.stdout)
+    assert data["closed_cleanly"]
+    assert data["topics"]["/crane/trolley_state"]["count"] > 100
 
 
 @pytest.mark.parametrize("damage", ["truncate", "garbage", "missing", "corrupt"])

@@ -17,13 +17,14 @@ import sys
 from pathlib import Path
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
 from crane_bringup.bag import BagWriter, crane_topics
-from crane_common.ros import CONTROL_QOS, wall_timer
+from crane_common.ros import CONTROL_QOS, signals_deferred, stop_on_signals, wall_timer
 
 # The recorder is not in the lockstep ring: it must absorb bursts, so its queue is deep.
 _RECORD_CONTROL_QOS = QoSProfile(
@@ -118,16 +119,21 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(remove_ros_args(argv)[1:])
     if args.out.exists():
         parser.error(f"{args.out} exists already; a bag is never overwritten")
-    rclpy.init(args=argv)
+    stop = stop_on_signals()
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
         node = Recorder(args.out, args.namespace, args.flush_interval, args.scenario)
-        rclpy.spin(node)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while rclpy.ok() and not stop.is_set():
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         if node is not None:
-            node.bag.close()
+            with signals_deferred():  # a second Ctrl-C must not cut the metadata short
+                node.bag.close()
             node.destroy_node()
         rclpy.try_shutdown()
     return 0

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
+import signal
+import threading
 import time
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from typing import Any, TypeVar
 
 import rclpy
@@ -18,6 +21,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 
 from crane_common.params import ParamSpec
 
@@ -209,26 +213,58 @@ def make_executor(kind: str, context=None):
     return SingleThreadedExecutor(context=context)
 
 
+def stop_on_signals() -> threading.Event:
+    """Make SIGINT (Ctrl-C) and SIGTERM set the returned flag, and nothing else.
+
+    Pair with ``rclpy.init(..., signal_handler_options=SignalHandlerOptions.NO)`` and spin in
+    short ``spin_once`` steps that check the flag. Why not rclpy's handlers: a terminal sends
+    SIGINT to the whole process group and the bringup sends its own after it, so a node sees
+    two. Python raised ``KeyboardInterrupt`` wherever the main thread was: inside an
+    EventsExecutor callback that is C++ code, and the exception thrown through it aborted
+    the process ("Fatal Python error: Aborted"), or inside ``bag.close()``, which left a bag
+    without its metadata. rclpy's handler shuts the context down at once, so a callback
+    half way through its step failed to publish ("publisher's context is invalid"). With
+    the flag the node finishes its step, leaves the spin and shuts down in order. A node
+    stuck in a callback is ended by the bringup's SIGKILL (or Ctrl-\\).
+    """
+    stop = threading.Event()
+    if threading.current_thread() is threading.main_thread():
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(signum, lambda _signum, _frame: stop.set())
+    return stop
+
+
+@contextlib.contextmanager
+def signals_deferred() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM until the block ends (they are delivered then), so that
+    closing a file is never cut short."""
+    held = {signal.SIGINT, signal.SIGTERM}
+    signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, held)
+
+
 def run(node_factory: Callable[[], Node], args: list[str] | None = None) -> None:
     """The ``main()`` of every crane node: init, spin, clean shutdown on Ctrl-C or SIGTERM.
 
-    The executor is chosen by the node's ``executor`` parameter when it has one.
+    The executor is chosen by the node's ``executor`` parameter when it has one. Ctrl-C and
+    SIGTERM stop the spin within 0.1 s, after the step under way (:func:`stop_on_signals`).
     """
-    rclpy.init(args=args)
+    stop = stop_on_signals()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
         node = node_factory()
         kind = node.get_parameter("executor").value if node.has_parameter("executor") else ""
         executor = make_executor(kind)
         executor.add_node(node)
-        if kind == "events":
-            # This rclpy's EventsExecutor.spin() misbehaves: it ignored shutdown and SIGTERM
-            # at 100 % CPU with a 2 ms timer. spin_once in a loop serves every timer on time
-            # (measured: 50 ms, 1 s and 2 ms steady timers all exact over 5 s).
-            while rclpy.ok():
-                executor.spin_once(timeout_sec=0.1)
-        else:
-            executor.spin()
+        # spin_once in a loop, for every executor: it sees the flag within 0.1 s, and this
+        # rclpy's EventsExecutor.spin() ignored shutdown and SIGTERM at 100 % CPU with a
+        # 2 ms timer (spin_once serves 50 ms, 1 s and 2 ms timers on time, measured over 5 s)
+        while rclpy.ok() and not stop.is_set():
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
