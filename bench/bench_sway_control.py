@@ -29,6 +29,7 @@ import time
 
 import numpy as np
 
+from crane_bringup.metrics import settling_time, sway_period
 from crane_bringup.offline import run_case
 from crane_bringup.scenario import variant as scenario
 
@@ -42,10 +43,9 @@ def report(name: str, value: float, target: str, ok: bool, unit: str = "") -> No
 
 
 def settle_time(t, y, band):
-    outside = np.nonzero(np.abs(y) > band)[0]
-    if len(outside) == 0:
-        return 0.0
-    return math.inf if outside[-1] == len(y) - 1 else float(t[outside[-1] + 1])
+    """The run's metric (inside for good, held one sway period at 10 m); inf if never."""
+    settle = settling_time(t, np.abs(y), band, hold_s=sway_period(10.0))
+    return math.inf if settle is None else settle
 
 
 LOAD_KG = 30_000.0  # paper-001-wind's payload (payload_mass_factor 1)
@@ -157,7 +157,7 @@ def manual_stop() -> None:
         tr, _ = run_case(scenario("manual-stop", {"sway_control.mode": mode}))
         rel = tr["rope_length"] * np.sin(tr["trolley_angle"])
         after = tr["t"] >= 25.0  # the ZV-shaped stop from 15 s is over at 24.8 s
-        settle = settle_time(tr["t"][after], rel[after], 0.05) - 25.0 if after.any() else 0.0
+        settle = settle_time(tr["t"][after], rel[after], 0.05) if after.any() else 0.0
         settle = max(settle, 0.0)
         late = tr["t"] >= 30.0
         peak = float(np.abs(rel[after]).max())

@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 
+from crane_bringup.metrics import settling_time, sway_period
 from crane_bringup.offline import run_case
 from crane_bringup.scenario import variant
 
@@ -16,10 +17,9 @@ _scenario = variant
 
 
 def _settle_time(t, y, band):
-    outside = np.nonzero(np.abs(y) > band)[0]
-    if len(outside) == 0:
-        return 0.0
-    return math.inf if outside[-1] == len(y) - 1 else float(t[outside[-1] + 1])
+    """The run's metric (settled: inside for good, held one sway period at 10 m)."""
+    settle = settling_time(t, np.abs(y), band, hold_s=sway_period(10.0))
+    return math.inf if settle is None else settle
 
 
 def test_offcentre_pickup_is_damped_and_the_trolley_comes_back():

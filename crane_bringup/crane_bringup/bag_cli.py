@@ -14,12 +14,12 @@ what is wrong, exit code 2.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
 
 from crane_bringup.bag import BagError, info, read_messages, recover
+from crane_bringup.metrics import to_json
 
 
 def _info(args) -> int:
@@ -31,7 +31,7 @@ def _info(args) -> int:
             file=sys.stderr,
         )
     if args.json:
-        print(json.dumps(data, indent=2))
+        print(to_json(data))
         return 0
     state = (
         "closed cleanly"

@@ -17,7 +17,6 @@ last log lines); 2 bad arguments or scenario; 130 interrupted (Ctrl-C / SIGTERM)
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import shutil
@@ -39,6 +38,7 @@ from crane_bringup.metrics import (
     format_fault_stop,
     format_summary,
     run_metrics,
+    to_json,
 )
 from crane_bringup.scenario import (
     SWAY_CONTROL_MODES,
@@ -351,7 +351,7 @@ def main(argv: list[str] | None = None) -> int:
             shutil.copytree(work, args.keep_logs, dirs_exist_ok=True)
         shutil.rmtree(work, ignore_errors=True)
     if args.json:
-        args.json.write_text(json.dumps(summary, indent=2, default=str))
+        args.json.write_text(to_json(summary))
     return code
 
 

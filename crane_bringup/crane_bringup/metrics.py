@@ -4,9 +4,12 @@ Definitions (angles are the larger of the trolley and gantry sway at each instan
 
 * peak sway: max |angle| over the phase [rad];
 * residual sway: max |angle| over the last ``residual_window`` seconds of the phase [rad];
-* settling time: time from the phase start after which |angle| stays under ``band``
-  (0.01 rad, the positioning requirement of paper 000) until the phase ends [s]; None when
-  it never settles inside the phase;
+* settling time: time from the phase start to the last instant the sway leaves ``band``
+  (0.01 rad, the positioning requirement of paper 000) [s], provided it then stays inside
+  for at least one sway period (2 pi sqrt(L/g) at the phase's mean rope, the hold) before
+  the phase ends; 0 when it never leaves the band; None (printed "-") when it has not
+  settled: still outside at the end, or back inside for less than the hold. A swinging
+  load passes through zero twice a period, so one sample inside proves nothing;
 * peak force: max |drive force| of the trolley and the gantry [N];
 * arrival error: for a phase that starts with a move goal, the distance between the goal
   and where the suspension point is at the end of the phase, per goal axis [m].
@@ -14,6 +17,7 @@ Definitions (angles are the larger of the trolley and gantry sway at each instan
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -52,14 +56,40 @@ class RunArrays:
         return np.maximum(np.abs(self.trolley_angle), np.abs(self.gantry_angle))
 
 
-def settling_time(t: np.ndarray, sway: np.ndarray, band: float = SWAY_BAND_RAD) -> float | None:
-    """Time (from t[0]) after which sway stays within the band to the end; None if never."""
-    if len(t) == 0 or sway[-1] >= band:
+def sway_period(rope_m: float, g: float = 9.81) -> float:
+    """Small-angle period of the pendulum [s]: 2 pi sqrt(L / g)."""
+    return 2.0 * math.pi * math.sqrt(max(rope_m, 0.0) / g)
+
+
+def settling_time(
+    t: np.ndarray, sway: np.ndarray, band: float = SWAY_BAND_RAD, hold_s: float = 0.0
+) -> float | None:
+    """Time from ``t[0]`` until the sway is back inside ``band`` for good [s] (the first
+    sample after the last one outside), or None if it has not settled.
+
+    Settled means inside the band from then to the end, and for at least ``hold_s``
+    (use one sway period: a swinging load crosses zero twice a period). 0.0 when ``sway``
+    never leaves the band.
+
+    Examples
+    --------
+    >>> t = np.linspace(0.0, 30.0, 3001)
+    >>> swinging = 0.06 * np.abs(np.cos(2 * np.pi * t / 9.0))  # zero at the end
+    >>> settling_time(t, swinging, 0.01, hold_s=9.0) is None
+    True
+    >>> decaying = 0.06 * np.exp(-t / 3.0) * np.abs(np.cos(2 * np.pi * t / 9.0))
+    >>> round(settling_time(t, decaying, 0.01, hold_s=9.0), 2)
+    5.11
+    """
+    if len(t) == 0:
         return None
     outside = np.nonzero(sway >= band)[0]
     if len(outside) == 0:
         return 0.0
-    return float(t[outside[-1] + 1] - t[0])
+    last = outside[-1]
+    if last == len(t) - 1 or t[-1] - t[last + 1] < hold_s:
+        return None
+    return float(t[last + 1] - t[0])
 
 
 def phase_metrics(
@@ -77,7 +107,9 @@ def phase_metrics(
         "samples": int(np.count_nonzero(sel)),
         "peak_sway_rad": float(np.max(sway)),
         "residual_sway_rad": float(np.max(sway[tail])),
-        "settling_time_s": settling_time(t, sway),
+        "settling_time_s": settling_time(
+            t, sway, hold_s=sway_period(float(np.mean(run.rope_length[sel])))
+        ),
         "peak_force_n": float(
             max(np.max(np.abs(run.trolley_force[sel])), np.max(np.abs(run.gantry_force[sel])))
         ),
@@ -113,6 +145,33 @@ def run_metrics(
     return {"run": whole, "phases": per_phase}
 
 
+def _json_safe(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {str(k): _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value) if math.isfinite(value) else None
+    if value is None or isinstance(value, str):
+        return value
+    return str(value)
+
+
+def to_json(data: Any, indent: int | None = 2) -> str:
+    """``data`` as strict JSON: NaN and infinities become ``null`` (a kept goal axis, a
+    metric that does not apply), numpy scalars plain numbers, anything else its ``str``.
+    Python's ``json`` would write bare ``NaN``, which JSON parsers such as Node's reject.
+
+    >>> to_json({"goal": {"rope_length": float("nan")}, "n": np.int64(3)}, indent=None)
+    '{"goal": {"rope_length": null}, "n": 3}'
+    """
+    return json.dumps(_json_safe(data), indent=indent, allow_nan=False)
+
+
 def format_summary(title: str, metrics: dict[str, Any]) -> str:
     """The table bringup prints at the end of a run."""
 
@@ -120,22 +179,30 @@ def format_summary(title: str, metrics: dict[str, Any]) -> str:
         return "-" if v is None else format(v, spec)
 
     rows = [("whole run", metrics["run"])] + list(metrics["phases"].items())
+    w = max(16, max(len(name) for name, _ in rows) + 2)
     lines = [
         title,
-        f"{'phase':<16}{'dur [s]':>9}{'peak sway':>11}{'residual':>10}{'settle [s]':>11}"
-        f"{'peak F [kN]':>12}{'arrival [m]':>13}",
+        f"{'phase':<{w}}{'dur [s]':>9}{'peak [rad]':>12}{'last 2 s [rad]':>16}"
+        f"{'settle [s]':>12}{'peak F [kN]':>13}{'end error [m]':>15}",
     ]
     for name, m in rows:
         if not m.get("samples"):
-            lines.append(f"{name:<16}{m['duration_s']:>9.2f}  (no samples)")
+            lines.append(f"{name:<{w}}{m['duration_s']:>9.2f}  (no samples)")
             continue
         arrival = m.get("arrival_error_m")
         arr = max(arrival.values()) if arrival else None
         lines.append(
-            f"{name:<16}{m['duration_s']:>9.2f}{m['peak_sway_rad']:>11.4f}"
-            f"{m['residual_sway_rad']:>10.5f}{fmt(m['settling_time_s'], '.2f'):>11}"
-            f"{m['peak_force_n'] / 1e3:>12.1f}{fmt(arr, '.4f'):>13}"
+            f"{name:<{w}}{m['duration_s']:>9.2f}{m['peak_sway_rad']:>12.4f}"
+            f"{m['residual_sway_rad']:>16.5f}{fmt(m['settling_time_s'], '.2f'):>12}"
+            f"{m['peak_force_n'] / 1e3:>13.1f}{fmt(arr, '.4f'):>15}"
         )
+    lines += [
+        f"sway: the larger of the two planes; last 2 s: its max over the phase's last "
+        f"{RESIDUAL_WINDOW_S:g} s;",
+        f"settle: back inside {SWAY_BAND_RAD:g} rad for good, held one sway period "
+        "(- not settled);",
+        "end error: to the phase's goal at the phase's end (the move line: at its arrival)",
+    ]
     return "\n".join(lines)
 
 

@@ -14,7 +14,6 @@ the nodes resolve them, and the bag holds the same topics with the same stamps, 
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -26,7 +25,7 @@ import numpy as np
 from crane_bringup import graph, paths
 from crane_bringup.bag import CRANE_TOPICS, BagWriter, full_topic
 from crane_bringup.bringup import scenario_from_args
-from crane_bringup.metrics import RunArrays, format_summary, run_metrics
+from crane_bringup.metrics import RunArrays, format_summary, run_metrics, to_json
 from crane_bringup.scenario import (
     SWAY_CONTROL_MODES,
     CancelAction,
@@ -352,7 +351,7 @@ def main(argv: list[str] | None = None) -> int:
                 )
             summary[sc.name] = result
     if args.json:
-        args.json.write_text(json.dumps(summary, indent=2, default=str))
+        args.json.write_text(to_json(summary))
     return 0
 
 

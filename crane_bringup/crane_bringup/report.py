@@ -8,7 +8,6 @@ the anti-sway run and its baseline.
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any
@@ -16,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from crane_bringup.bag import BagError, custom_data, read_messages
-from crane_bringup.metrics import SWAY_BAND_RAD, RunArrays, run_metrics
+from crane_bringup.metrics import SWAY_BAND_RAD, RunArrays, run_metrics, to_json
 from crane_bringup.scenario import MoveAction, ScenarioError, parse
 
 
@@ -147,6 +146,6 @@ def report(bags: list[Path], out: Path) -> dict[str, Any]:
         label = Path(bag).name
         metrics[label] = bag_metrics(bag)
         runs.append((label, run))
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    (out / "metrics.json").write_text(to_json(metrics))
     plot(runs, out / "report.png")
     return metrics

@@ -1,0 +1,97 @@
+"""Metrics on synthetic signals whose answers are known in closed form."""
+
+from __future__ import annotations
+
+import doctest
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from crane_bringup import metrics
+from crane_bringup.metrics import RunArrays, phase_metrics, settling_time, sway_period, to_json
+
+T = np.linspace(0.0, 30.0, 3001)  # 100 Hz
+
+
+def _run(sway: np.ndarray, rope_m: float = 20.0) -> RunArrays:
+    zero = np.zeros_like(T)
+    return RunArrays(T, zero, zero, zero, np.full_like(T, rope_m), sway, zero, zero, zero)
+
+
+def test_a_load_still_swinging_has_not_settled_though_its_last_sample_is_inside():
+    # paper-000 unshaped: 0.0646 rad swinging, the phase ending at a zero crossing; the old
+    # definition (last sample inside the band) printed "settle 29.94 s"
+    period = sway_period(20.0)
+    sway = 0.0646 * np.sin(2 * math.pi * (T - 30.0) / period)
+    assert abs(sway[-1]) < 0.01
+    assert settling_time(T, np.abs(sway), 0.01, hold_s=period) is None
+    assert phase_metrics(_run(sway), 0.0, 30.0)["settling_time_s"] is None
+
+
+def test_a_decaying_sway_settles_where_its_envelope_enters_the_band():
+    period = sway_period(10.0)
+    sway = 0.06 * np.exp(-T / 3.0) * np.cos(2 * math.pi * T / period)
+    settle = phase_metrics(_run(sway, 10.0), 0.0, 30.0)["settling_time_s"]
+    envelope_in = 3.0 * math.log(6.0)  # 0.06 exp(-t/3) = 0.01
+    # the last peak above the band lies within half a period before the envelope crosses
+    assert envelope_in - period / 2 <= settle <= envelope_in
+
+
+def test_never_outside_is_zero_and_ending_outside_is_none():
+    assert settling_time(T, np.full_like(T, 0.005), 0.01, hold_s=5.0) == 0.0
+    rising = 0.02 * T / T[-1]
+    assert settling_time(T, rising, 0.01, hold_s=0.0) is None
+
+
+def test_back_inside_for_less_than_the_hold_is_not_settled():
+    sway = np.where(T < 25.0, 0.02, 0.0)
+    assert settling_time(T, sway, 0.01, hold_s=6.0) is None
+    assert settling_time(T, sway, 0.01, hold_s=4.0) == pytest.approx(25.0)
+
+
+def test_docstring_examples():
+    failures, tried = doctest.testmod(metrics)
+    assert tried > 0
+    assert failures == 0
+
+
+def _strict(text: str):
+    def refuse(constant: str):
+        raise ValueError(f"not JSON: {constant}")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_json_has_null_for_nan_and_plain_numbers_for_numpy():
+    data = {
+        "kept": math.nan,
+        "inf": -math.inf,
+        "n": np.int64(4),
+        "x": np.float32(0.5),
+        "ok": np.bool_(True),
+        "rows": [(1.0, math.nan)],
+        "path": Path("/tmp/x"),
+    }
+    assert _strict(to_json(data)) == {
+        "kept": None,
+        "inf": None,
+        "n": 4,
+        "x": 0.5,
+        "ok": True,
+        "rows": [[1.0, None]],
+        "path": "/tmp/x",
+    }
+
+
+def test_offline_json_is_strict_json_with_the_kept_axes_as_null(tmp_path):
+    from crane_bringup import offline
+
+    out = tmp_path / "run.json"
+    assert offline.main(["paper-001", "--no-compare", "--json", str(out)]) == 0
+    text = out.read_text()
+    data = _strict(text)
+    assert "NaN" not in text
+    assert None in data["paper-001"]["goals"][0]["goal"].values()
