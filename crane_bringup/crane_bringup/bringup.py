@@ -275,7 +275,7 @@ def prepare(args: argparse.Namespace) -> Scenario:
     scenario = scenario_from_args(args)
     if args.record is not None and args.record.exists():
         raise ScenarioError(f"--record {args.record} exists already; a bag is never overwritten")
-    graph.check_scenario_params(scenario, graph.graph_nodes())
+    graph.check_inputs(scenario, args.params, paths.default_params_file())
     return scenario
 
 

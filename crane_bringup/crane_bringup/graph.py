@@ -9,13 +9,14 @@ declare, so a typo or a bad value is refused before any process starts.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from crane_bringup.scenario import Scenario, ScenarioError
+from crane_bringup.scenario import MoveAction, Scenario, ScenarioError
 from crane_common import crane as crane_desc
 from crane_common.params import ParamSpec
 
@@ -94,6 +95,111 @@ def check_scenario_params(scenario: Scenario, nodes: tuple[NodeProcess, ...]) ->
         crane_desc.CraneDescription.from_parameters(crane_values)
     except ValueError as exc:
         raise ScenarioError(f"{scenario.source or scenario.name}: params: {exc}") from exc
+
+
+#: parameters every ROS node has, and prefixes ROS handles itself (QoS overrides)
+ROS_PARAMS = ("use_sim_time",)
+ROS_PREFIXES = ("qos_overrides.",)
+
+
+def check_params_file(path: Path, nodes: tuple[NodeProcess, ...]) -> None:
+    """Refuse a ``--params`` file that a node would crash on or silently ignore.
+
+    Every section must be a ROS params section (``/**:`` or ``/**/NODE:`` with
+    ``ros__parameters:``) that names a node of the graph, and every parameter in it must be
+    declared by a node it applies to and valid there. Raises ScenarioError with one line
+    naming the file, the section or parameter, and what is allowed.
+    """
+    label = f"--params {path}"
+    try:
+        doc = yaml.safe_load(Path(path).read_text())
+    except yaml.YAMLError as exc:
+        raise ScenarioError(f"{label}: not YAML ({str(exc).splitlines()[0]})") from exc
+    if doc is None:
+        return
+    form = "write '/**:' (or '/**/NODE:') with 'ros__parameters:' under it"
+    if not isinstance(doc, dict):
+        raise ScenarioError(f"{label}: not a ROS params file; {form}")
+    names = ", ".join(n.name for n in nodes)
+    for section, body in doc.items():
+        if not isinstance(body, dict) or set(body) != {"ros__parameters"}:
+            raise ScenarioError(f"{label}: {section!r} is not a ROS params section; {form}")
+        applies = [n for n in nodes if _section_applies(str(section), n.name)]
+        if not applies:
+            raise ScenarioError(f"{label}: section {section!r} names no node (nodes: {names})")
+        values = body["ros__parameters"] or {}
+        if not isinstance(values, dict):
+            raise ScenarioError(f"{label}: {section}: ros__parameters must be a mapping")
+        for name, value in _flatten(values).items():
+            if name in ROS_PARAMS or name.startswith(ROS_PREFIXES):
+                continue
+            specs = [
+                spec for n in applies for spec in (*crane_desc.SPECS, *n.specs) if spec.name == name
+            ]
+            if not specs:
+                raise ScenarioError(
+                    f"{label}: {section}: no node has a parameter {name!r} (nodes: "
+                    f"{', '.join(n.name for n in applies)}; 'ros2 param list' names them)"
+                )
+            reason = specs[0].check(value)
+            if reason:
+                raise ScenarioError(f"{label}: {section}: {reason}")
+    crane_values = {
+        k: v
+        for section, body in doc.items()
+        for k, v in _flatten(body["ros__parameters"] or {}).items()
+        if k.startswith("crane.")
+    }
+    try:
+        crane_desc.CraneDescription.from_parameters(crane_values)
+    except ValueError as exc:
+        raise ScenarioError(f"{label}: {exc}") from exc
+
+
+def check_scenario_limits(scenario: Scenario, files: list[Path]) -> None:
+    """Refuse ``move_to`` targets and ``initial`` positions outside the crane's limits (as
+    the params files and the scenario's own ``params:`` set them), before any node starts."""
+    plant = next(n for n in graph_nodes() if n.name == "plant")
+    values = {k: v for k, v in resolve_values(plant, files).items() if k.startswith("crane.")}
+    values.update({k: v for k, v in scenario.params.items() if k.startswith("crane.")})
+    crane = crane_desc.CraneDescription.from_parameters(values)
+    limits = {
+        "trolley_position": (crane.trolley_min, crane.trolley_max),
+        "gantry_position": (crane.gantry_min, crane.gantry_max),
+        "rope_length": (crane.rope_min, crane.rope_max),
+    }
+    label = scenario.source or scenario.name
+    for key, value in scenario.initial.items():
+        if key in limits:
+            lo, hi = limits[key]
+            if not lo <= value <= hi:
+                raise ScenarioError(
+                    f"{label}: initial.{key} = {value:g} m is outside the crane's limits "
+                    f"[{lo:g}, {hi:g}] (crane.{key.split('_')[0]}_min/max)"
+                )
+        elif abs(value) >= 1.5 and key.endswith("_angle"):
+            raise ScenarioError(f"{label}: initial.{key} = {value:g} rad is not below 1.5 rad")
+    for i, event in enumerate(scenario.timeline):
+        if not isinstance(event.action, MoveAction):
+            continue
+        for key, value in vars(event.action).items():
+            if value is None or math.isnan(value) or key not in limits:
+                continue
+            lo, hi = limits[key]
+            if not lo <= value <= hi:
+                raise ScenarioError(
+                    f"{label}: timeline[{i}].move_to.{key} = {value:g} m is outside the "
+                    f"crane's limits [{lo:g}, {hi:g}]"
+                )
+
+
+def check_inputs(scenario: Scenario, user_params: Path | None, default_params: Path) -> None:
+    """Everything bringup and crane-offline refuse before starting a run (exit code 2)."""
+    nodes = graph_nodes()
+    check_scenario_params(scenario, nodes)
+    if user_params is not None:
+        check_params_file(user_params, nodes)
+    check_scenario_limits(scenario, [default_params, *([user_params] if user_params else [])])
 
 
 def write_run_params(path: Path, scenario: Scenario, lockstep: bool) -> Path:

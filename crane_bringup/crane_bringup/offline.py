@@ -296,7 +296,7 @@ def run_case(scenario: Scenario) -> tuple[dict[str, np.ndarray], dict[str, Any]]
     (``run_offline``'s ``trace`` as arrays) and its result. For benchmarks and tests."""
     import tempfile
 
-    graph.check_scenario_params(scenario, graph.graph_nodes())
+    graph.check_inputs(scenario, None, paths.default_params_file())
     trace: dict[str, list[float]] = {}
     with tempfile.TemporaryDirectory(prefix="crane-case-") as work:
         run_file = graph.write_run_params(Path(work) / "run.yaml", scenario, lockstep=True)
@@ -323,7 +323,7 @@ def main(argv: list[str] | None = None) -> int:
         for target in (args.record, Path(f"{args.record}-baseline") if args.record else None):
             if target is not None and target.exists():
                 raise ScenarioError(f"--record {target} exists already")
-        graph.check_scenario_params(scenario, graph.graph_nodes())
+        graph.check_inputs(scenario, args.params, paths.default_params_file())
     except (ScenarioError, FileNotFoundError) as exc:
         print(f"crane-offline: {exc}", file=sys.stderr)
         return 2
