@@ -125,6 +125,8 @@ def _mcap_file(path: Path) -> Path:
     path = Path(path)
     if path.is_file() and path.suffix == ".mcap":
         return path
+    if path.is_file():
+        raise BagError(f"{path}: not a bag: a bag is a directory (or its .mcap file)")
     if not path.is_dir():
         raise BagError(f"{path}: no such bag directory")
     files = sorted(path.glob("*.mcap"))
