@@ -180,6 +180,28 @@ class Diagnostics:
         self._pub.publish(array)
 
 
+class RecentIncrease:
+    """Whether a running count went up within the last ``window_s`` seconds.
+
+    For /diagnostics: a count of rejected inputs only grows, and a WARN for it must clear
+    once the rejections stop (a single bad joystick message warned forever before).
+
+    >>> r = RecentIncrease(window_s=5.0)
+    >>> r.update(0, now_s=0.0), r.update(1, now_s=1.0), r.update(1, now_s=5.9), r.update(1, 6.1)
+    (False, True, True, False)
+    """
+
+    def __init__(self, window_s: float) -> None:
+        self.window_s = window_s
+        self._count = 0
+        self._changed_s: float | None = None
+
+    def update(self, count: int, now_s: float) -> bool:
+        if count > self._count:
+            self._count, self._changed_s = count, now_s
+        return self._changed_s is not None and now_s - self._changed_s < self.window_s
+
+
 def barrier_report(barrier: Any) -> tuple[dict[str, Any], str]:
     """A lockstep barrier's counters for /diagnostics, and a warning while an input is lost."""
     c = barrier.counters

@@ -40,3 +40,14 @@ def test_field_checks_accept_the_status():
     bare = code.replace("level_byte(1)", "1")
     done = subprocess.run([sys.executable, "-c", bare], env=env, capture_output=True, text=True)
     assert done.returncode != 0 and "'level' field must be of type 'bytes'" in done.stderr
+
+
+def test_a_count_warns_only_while_it_recently_went_up():
+    from crane_common.ros import RecentIncrease
+
+    r = RecentIncrease(window_s=5.0)
+    assert not r.update(0, 0.0)  # nothing counted yet
+    assert r.update(3, 10.0)
+    assert r.update(3, 14.9)
+    assert not r.update(3, 15.1)  # no new count for the window: clear
+    assert r.update(4, 20.0)  # a new one warns again

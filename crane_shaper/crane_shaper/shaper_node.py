@@ -12,6 +12,7 @@ past ``lockstep_timeout`` (the latest demand is used, and the miss counted).
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 from rclpy.node import Node
@@ -26,6 +27,7 @@ from crane_common.ros import (
     WARN,
     WATCH_PERIOD_S,
     Diagnostics,
+    RecentIncrease,
     ValidatedParameters,
     barrier_report,
     run,
@@ -40,6 +42,9 @@ from crane_shaper.stage import Demand, ShaperConfig, ShaperStage
 
 def _demand(msg: JoystickCommand) -> Demand:
     return Demand(msg.trolley, msg.gantry, msg.hoist, msg.enable)
+
+
+REJECT_WARN_S = 5.0
 
 
 class ShaperNode(Node):
@@ -62,6 +67,8 @@ class ShaperNode(Node):
         self.create_subscription(JoystickCommand, "joystick", self._on_joystick, CONTROL_QOS)
         self.create_subscription(Joy, "/joy", self._on_joy, 10)
         wall_timer(self, WATCH_PERIOD_S, self._on_watch)
+        # a rejected demand warns on /diagnostics for this long after the last one [s, wall]
+        self._rejections = RecentIncrease(REJECT_WARN_S)
         Diagnostics(self, self._report)
 
     def _build(self, values: dict[str, Any]) -> ShaperConfig:
@@ -145,7 +152,7 @@ class ShaperNode(Node):
         }
         if lost:
             return WARN, lost, values
-        if c.rejected:
+        if self._rejections.update(sum(c.rejected.values()), time.monotonic()):
             return WARN, "joystick demands rejected (set to zero: sway-free stop)", values
         return OK, "shaping", values
 

@@ -163,6 +163,22 @@ def test_nan_and_out_of_range_demands_are_rejected_and_counted(rig):
     assert _max_step(refs) <= A_MAX * DT * (1 + 1e-9)
 
 
+def test_a_rejected_demand_warns_on_diagnostics_and_the_warning_clears(rig):
+    from crane_common.ros import OK, WARN
+
+    r = rig(joystick_timeout=30.0)
+    r.shaper._rejections.window_s = 0.3  # the node's 5 s, shortened for the test
+    r.command(trolley=0.5)
+    assert r.shaper._report()[0] == OK
+    r.command(trolley=math.nan)
+    level, message, values = r.shaper._report()
+    assert level == WARN and "rejected" in message
+    assert values["rejected_non_finite_trolley"] == 1
+    # no new rejection: OK again once the window has passed, the count kept
+    assert r.spin_until(r.executor, lambda: r.shaper._report()[0] == OK, 5.0)
+    assert r.shaper._report()[2]["rejected_non_finite_trolley"] == 1
+
+
 def test_live_kind_change_never_jumps_and_bad_kind_is_refused(rig):
     r = rig(**{"shaper.kind": "zvd"}, joystick_timeout=30.0)
     r.command(trolley=1.0)
