@@ -137,6 +137,14 @@ class ScenarioPlayer(Node):
         for topic, nodes in subscribers.items():
             have = {i.node_name for i in self.get_subscriptions_info_by_topic(f"{ns}/{topic}")}
             missing += [f"{n} subscribed to {topic}" for n in sorted(nodes - have)]
+        # The joystick's readers are volatile (COMMAND_QOS): a message sent before DDS has
+        # matched a reader is lost to it, so wait for the match itself (counted by DDS,
+        # not by the graph, which can show a reader a little earlier).
+        matched = self._joy_pub.get_subscription_count()
+        if matched < len(subscribers["joystick"]):
+            missing.append(
+                f"joystick matched by DDS to {matched} of {len(subscribers['joystick'])} readers"
+            )
         if not self.move_client.server_is_ready():
             missing.append("trajectory's move_to action server")
         if not self._plant_params.service_is_ready():

@@ -24,17 +24,21 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
 from crane_bringup.bag import BagWriter, crane_topics
-from crane_common.ros import CONTROL_QOS, signals_deferred, stop_on_signals, wall_timer
+from crane_common.ros import COMMAND_QOS, CONTROL_QOS, signals_deferred, stop_on_signals, wall_timer
 
 # The recorder is not in the lockstep ring: it must absorb bursts, so its queue is deep.
 _RECORD_CONTROL_QOS = QoSProfile(
     depth=1000, reliability=CONTROL_QOS.reliability, durability=CONTROL_QOS.durability
 )
 
+# The operator's commands: volatile, as the stages read them (COMMAND_QOS), deep.
+_RECORD_COMMAND_QOS = QoSProfile(
+    depth=1000, reliability=COMMAND_QOS.reliability, durability=COMMAND_QOS.durability
+)
+
 # Topics not on the control path: volatile, as their publishers offer them.
 _OTHER_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 _CONTROL = {
-    "joystick",
     "trolley_state",
     "sway_angle",
     "sway_angle_true",
@@ -76,7 +80,13 @@ class Recorder(Node):
         self.topics = crane_topics(namespace)
         for topic, msgtype in self.topics.items():
             name = topic.rsplit(f"{namespace}/", 1)[-1].lstrip("/")
-            qos = _RECORD_CONTROL_QOS if name in _CONTROL else _OTHER_QOS
+            qos = (
+                _RECORD_COMMAND_QOS
+                if name == "joystick"
+                else _RECORD_CONTROL_QOS
+                if name in _CONTROL
+                else _OTHER_QOS
+            )
             self.create_subscription(
                 _message_class(msgtype),
                 topic,

@@ -61,12 +61,12 @@ def main(argv: list[str] | None = None) -> int:
     import rclpy
     from rclpy.node import Node
 
-    from crane_common.ros import CONTROL_PUB_QOS
+    from crane_common.ros import COMMAND_QOS
     from crane_interfaces.msg import JoystickCommand
 
     rclpy.init()
     node = Node("teleop", namespace=args.namespace)
-    pub = node.create_publisher(JoystickCommand, "joystick", CONTROL_PUB_QOS)
+    pub = node.create_publisher(JoystickCommand, "joystick", COMMAND_QOS)
 
     def send(s: TeleopState) -> None:
         msg = JoystickCommand(trolley=s.trolley, gantry=s.gantry, hoist=s.hoist, enable=s.enable)

@@ -49,6 +49,19 @@ CONTROL_PUB_QOS = QoSProfile(
     durability=CONTROL_QOS.durability,
 )
 
+# Operator commands (``joystick``). VOLATILE, so that any publisher matches: ``ros2 topic
+# pub`` and joystick bridges publish with ROS's default QoS (reliable, volatile), which a
+# TRANSIENT_LOCAL subscription refuses (incompatible durability; only the node's log said
+# why). Volatile also means a stage that joins late never acts on a stale, latched command.
+# RELIABLE: the lockstep player sends one per step and each is waited for; bringup starts
+# the clock only once DDS has matched the player's joystick writer to every such reader
+# (the TRANSIENT_LOCAL of the other control topics covers that gap for them).
+COMMAND_QOS = QoSProfile(
+    depth=100,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+
 # The MoveTo action's services (server side, and our clients): deep queues, so that a burst
 # of requests in flight (a cancel storm) is answered, not dropped past the default depth 10.
 ACTION_SERVICE_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)

@@ -21,6 +21,7 @@ from sensor_msgs.msg import Joy
 from crane_common import crane as crane_desc
 from crane_common.lockstep import StepBarrier
 from crane_common.ros import (
+    COMMAND_QOS,
     CONTROL_PUB_QOS,
     CONTROL_QOS,
     OK,
@@ -64,7 +65,7 @@ class ShaperNode(Node):
             VelocityReference, "shaper/velocity_reference", CONTROL_PUB_QOS
         )
         self.create_subscription(TrolleyState, "trolley_state", self._on_state, CONTROL_QOS)
-        self.create_subscription(JoystickCommand, "joystick", self._on_joystick, CONTROL_QOS)
+        self.create_subscription(JoystickCommand, "joystick", self._on_joystick, COMMAND_QOS)
         self.create_subscription(Joy, "/joy", self._on_joy, 10)
         wall_timer(self, WATCH_PERIOD_S, self._on_watch)
         # a rejected demand warns on /diagnostics for this long after the last one [s, wall]

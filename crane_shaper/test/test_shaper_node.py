@@ -211,3 +211,20 @@ def test_in_lockstep_a_step_takes_its_own_joystick_even_if_the_next_came_first(r
     assert first.trolley_velocity == 0.0 and first.trolley_acceleration == 0.0
     [second] = r.steps(1)
     assert second.trolley_acceleration == pytest.approx(A_MAX)  # step 1 takes its own
+
+
+def test_a_default_qos_publisher_drives_the_shaper(rig):
+    """What ``ros2 topic pub /crane/joystick ...`` and joystick bridges make: reliable,
+    volatile, depth 10. It matched nothing while the subscription was TRANSIENT_LOCAL."""
+    r = rig(joystick_timeout=30.0)
+    pub = r.node.create_publisher(JoystickCommand, "joystick", 10)
+    assert r.spin_until(r.executor, lambda: pub.get_subscription_count() > 0, 5.0)
+    counters = r.shaper.stage.counters
+    before = counters.accepted
+    msg = JoystickCommand(trolley=0.5, enable=True)
+    msg.header.stamp = r.stamp()
+    pub.publish(msg)
+    assert r.spin_until(r.executor, lambda: counters.accepted > before, 5.0)
+    v = [ref.trolley_velocity for ref in r.steps(300)]  # 3 s into the shaped ramp to 1 m/s
+    assert 0.1 < v[-1] < 0.5 * V_MAX
+    assert all(b >= a - 1e-12 for a, b in zip(v, v[1:], strict=False))

@@ -27,6 +27,7 @@ from crane_common import crane as crane_desc
 from crane_common.lockstep import StepBarrier
 from crane_common.ros import (
     ACTION_SERVICE_QOS,
+    COMMAND_QOS,
     CONTROL_PUB_QOS,
     CONTROL_QOS,
     OK,
@@ -69,7 +70,7 @@ class TrajectoryNode(Node):
             SwayAngle, "sway_angle", lambda m: self._offer("sway", m), CONTROL_QOS
         )
         self.create_subscription(
-            JoystickCommand, "joystick", lambda m: self._offer("joystick", m), CONTROL_QOS
+            JoystickCommand, "joystick", lambda m: self._offer("joystick", m), COMMAND_QOS
         )
         self._server = ActionServer(
             self,
