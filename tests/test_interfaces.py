@@ -114,7 +114,7 @@ def test_import_works_with_an_empty_environment():
         timeout=60,
     )
     assert out.returncode == 0, out.stderr
-    assert out.stdout.split() == ["0.0", "0.0"]
+    assert out.stdout.split() == ["0.0", "1e+308"]  # the goal's "keep this axis" default
 
 
 def _start(script: str) -> subprocess.Popen:

@@ -17,6 +17,7 @@ MoveTo feedback at ``feedback_rate``. All the logic is
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
@@ -45,6 +46,15 @@ from crane_interfaces.action import MoveTo
 from crane_interfaces.msg import JoystickCommand, SwayAngle, TrolleyState, VelocityReference
 from crane_trajectory.config import NODE_SPECS, build_config
 from crane_trajectory.stage import Goal, StepState, TrajectoryConfig, TrajectoryStage
+
+#: a MoveTo goal field left out holds the action's default, 1.0e308: "keep this axis"
+KEEP_AXIS = MoveTo.Goal().trolley_position
+
+
+def _axis(value: float) -> float:
+    """A goal field as the stage takes it: NaN keeps the axis. The left-out default is a tag,
+    compared exactly (any other huge value is a target outside the limits, refused)."""
+    return math.nan if value == KEEP_AXIS else value
 
 
 class TrajectoryNode(Node):
@@ -111,7 +121,9 @@ class TrajectoryNode(Node):
         self._handles[key] = goal_handle
         self._done[key] = Future()
         g = goal_handle.request
-        self.stage.request(key, Goal(g.trolley_position, g.gantry_position, g.rope_length))
+        self.stage.request(
+            key, Goal(*(_axis(v) for v in (g.trolley_position, g.gantry_position, g.rope_length)))
+        )
         self._deliver()
         goal_handle.execute()
 

@@ -94,9 +94,7 @@ class Rig:
         return ref
 
     def send(self, feedback=None, **goal):
-        g = MoveTo.Goal(trolley_position=math.nan, gantry_position=math.nan, rope_length=math.nan)
-        for k, v in goal.items():
-            setattr(g, k, v)
+        g = MoveTo.Goal(**goal)  # as `ros2 action send_goal` builds it: left out = keep
         future = self.client.send_goal_async(g, feedback_callback=feedback)
         assert self.spin_until(self.executor, future.done, 5.0)
         handle = future.result()
@@ -125,12 +123,16 @@ def rig(ros_context, spin_until, closing):
 def test_move_arrives_sway_free_with_feedback_and_result(rig):
     r = rig(settle_time=3.0)
     feedback = []
+    rope = r.out.rope_length
+    # the natural goal: only the trolley given, the gantry and the rope left out (kept)
     handle = r.send(feedback=feedback.append, trolley_position=20.0)
     result_future = handle.get_result_async()
     r.run_until(result_future, 6000)
     result = result_future.result().result
     assert result.success, result.message
     assert abs(r.out.trolley_position - 20.0) < 0.01
+    assert r.out.rope_length == pytest.approx(rope, abs=1e-9)
+    assert r.out.gantry_position == pytest.approx(0.0, abs=1e-9)
     assert result.residual_sway < 1e-3
     assert 10.0 < result.duration < 40.0
     assert any(refs.active for refs in r.refs) and not r.refs[-1].active
@@ -145,6 +147,8 @@ def test_move_arrives_sway_free_with_feedback_and_result(rig):
         ({"rope_length": 0.5}, "rope_length = 0.5 m is outside the limits"),
         ({"trolley_position": math.inf}, "is not finite"),
         ({}, "no target"),
+        ({"trolley_position": math.nan, "rope_length": math.nan}, "no target"),
+        ({"trolley_position": 1e300}, "trolley_position = 1e+300 m is outside the limits"),
     ],
 )
 def test_bad_goals_end_at_once_with_the_reason(rig, goal, reason):
