@@ -15,7 +15,7 @@ PKG_META := $(foreach p,$(PY_PACKAGES),$(p)/pyproject.toml $(p)/package.xml)
 # The scenario `make demo` runs.
 SCENARIO ?= koper-demo
 
-.PHONY: setup demo test bench soak lint format lock clean distclean
+.PHONY: setup demo test test-fast bench soak lint format lock clean distclean
 
 setup: $(STAMPS)/packages
 
@@ -44,6 +44,10 @@ demo: setup
 
 test: setup
 	$(PY) -m pytest
+
+# The quick tier: every test that spins no real ROS node (cores, offline runs, scenarios).
+test-fast: setup
+	$(PY) -m pytest -m "not integration"
 
 bench: setup
 	@for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done

@@ -20,6 +20,10 @@
   <exec_depend>crane_shaper</exec_depend>
   <exec_depend>crane_trajectory</exec_depend>
   <exec_depend>crane_drive</exec_depend>
+  <exec_depend>action_msgs</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -6,10 +6,7 @@
   <description>Shared glue for the crane nodes: parameter declaration and validation from specs, diagnostics, stamps, the lockstep barrier.</description>
   <maintainer email="crane-antisway@example.com">Crane anti-sway team</maintainer>
   <license>Apache-2.0</license>
-
-  <exec_depend>python3-numpy</exec_depend>
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
 

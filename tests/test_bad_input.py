@@ -7,29 +7,26 @@ from __future__ import annotations
 import math
 
 import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import Joy
 
-pytestmark = pytest.mark.integration
-
-rclpy = pytest.importorskip("rclpy")
-
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from rclpy.node import Node  # noqa: E402
-from rclpy.parameter import Parameter  # noqa: E402
-from sensor_msgs.msg import Joy  # noqa: E402
-
-from crane_common.ros import CONTROL_QOS  # noqa: E402
-from crane_common.stamps import ns_to_sec_nsec, seconds_to_ns  # noqa: E402
-from crane_drive.drive_node import DriveNode  # noqa: E402
-from crane_interfaces.msg import (  # noqa: E402
+from crane_common.ros import CONTROL_QOS
+from crane_common.stamps import ns_to_sec_nsec, seconds_to_ns
+from crane_drive.drive_node import DriveNode
+from crane_interfaces.msg import (
     DriveForce,
     JoystickCommand,
     TrolleyState,
     VelocityReference,
 )
-from crane_shaper.shaper_node import ShaperNode  # noqa: E402
-from crane_sim.messages import output_messages  # noqa: E402
-from crane_sim.model import CraneParams, CranePlant  # noqa: E402
+from crane_shaper.shaper_node import ShaperNode
+from crane_sim.messages import output_messages
+from crane_sim.model import CraneParams, CranePlant
+
+pytestmark = pytest.mark.integration
 
 BAD = [math.nan, math.inf, -math.inf, 1e9, -2.0]
 

@@ -5,24 +5,21 @@ from __future__ import annotations
 import math
 
 import pytest
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
 
-pytestmark = pytest.mark.integration
-
-rclpy = pytest.importorskip("rclpy")
-
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from rclpy.node import Node  # noqa: E402
-from rclpy.parameter import Parameter  # noqa: E402
-
-from crane_common.ros import CONTROL_QOS  # noqa: E402
-from crane_common.stamps import ns_to_sec_nsec  # noqa: E402
-from crane_drive.drive_node import DriveNode  # noqa: E402
-from crane_interfaces.msg import (  # noqa: E402
+from crane_common.ros import CONTROL_QOS
+from crane_common.stamps import ns_to_sec_nsec
+from crane_drive.drive_node import DriveNode
+from crane_interfaces.msg import (
     DriveForce,
     SwayAngle,
     TrolleyState,
     VelocityReference,
 )
+
+pytestmark = pytest.mark.integration
 
 
 class Rig:

@@ -5,20 +5,17 @@ from __future__ import annotations
 import math
 
 import pytest
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import Joy
+
+from crane_common.ros import CONTROL_QOS
+from crane_common.stamps import ns_to_sec_nsec
+from crane_interfaces.msg import JoystickCommand, TrolleyState, VelocityReference
+from crane_shaper.shaper_node import ShaperNode
 
 pytestmark = pytest.mark.integration
-
-rclpy = pytest.importorskip("rclpy")
-
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from rclpy.node import Node  # noqa: E402
-from rclpy.parameter import Parameter  # noqa: E402
-from sensor_msgs.msg import Joy  # noqa: E402
-
-from crane_common.ros import CONTROL_QOS  # noqa: E402
-from crane_common.stamps import ns_to_sec_nsec  # noqa: E402
-from crane_interfaces.msg import JoystickCommand, TrolleyState, VelocityReference  # noqa: E402
-from crane_shaper.shaper_node import ShaperNode  # noqa: E402
 
 DT = 0.01
 A_MAX, V_MAX = 0.3, 2.0

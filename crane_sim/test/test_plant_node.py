@@ -5,20 +5,17 @@ from __future__ import annotations
 import math
 
 import pytest
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
+
+from crane_common.ros import CONTROL_QOS
+from crane_common.stamps import stamp_ns
+from crane_interfaces.msg import DriveForce, SwayAngle, TrolleyState
+from crane_sim.plant_node import PlantNode
 
 pytestmark = pytest.mark.integration
-
-rclpy = pytest.importorskip("rclpy")
-
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from rclpy.node import Node  # noqa: E402
-from rclpy.parameter import Parameter  # noqa: E402
-from rosgraph_msgs.msg import Clock  # noqa: E402
-
-from crane_common.ros import CONTROL_QOS  # noqa: E402
-from crane_common.stamps import stamp_ns  # noqa: E402
-from crane_interfaces.msg import DriveForce, SwayAngle, TrolleyState  # noqa: E402
-from crane_sim.plant_node import PlantNode  # noqa: E402
 
 
 class Driver(Node):

@@ -6,22 +6,19 @@ from __future__ import annotations
 import math
 
 import pytest
+from rclpy.action import ActionClient
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from crane_common.ros import ACTION_SERVICE_QOS, CONTROL_QOS
+from crane_common.stamps import ns_to_sec_nsec, seconds_to_ns
+from crane_interfaces.action import MoveTo
+from crane_interfaces.msg import SwayAngle, TrolleyState, VelocityReference
+from crane_sim.model import CraneParams, CranePlant
+from crane_trajectory.trajectory_node import TrajectoryNode
 
 pytestmark = pytest.mark.integration
-
-rclpy = pytest.importorskip("rclpy")
-
-from rclpy.action import ActionClient  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from rclpy.node import Node  # noqa: E402
-from rclpy.parameter import Parameter  # noqa: E402
-
-from crane_common.ros import ACTION_SERVICE_QOS, CONTROL_QOS  # noqa: E402
-from crane_common.stamps import ns_to_sec_nsec, seconds_to_ns  # noqa: E402
-from crane_interfaces.action import MoveTo  # noqa: E402
-from crane_interfaces.msg import SwayAngle, TrolleyState, VelocityReference  # noqa: E402
-from crane_sim.model import CraneParams, CranePlant  # noqa: E402
-from crane_trajectory.trajectory_node import TrajectoryNode  # noqa: E402
 
 DT = 0.01
 M, m = 25_000.0, 30_000.0

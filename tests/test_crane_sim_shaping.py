@@ -1,4 +1,5 @@
-"""The shaper driving a speed-controlled trolley on the nonlinear crane_sim plant.
+"""The shaper driving a speed-controlled trolley on the nonlinear crane_sim plant (in
+``tests/``: it needs two stages, the shaper and the simulator).
 
 The "stiff speed loop" is modelled here as a high-gain P loop on velocity with the shaped
 acceleration as feed-forward, F = (M+m) a_ref + K (v_ref - v), K = 20 (M+m) 1/s, so the
@@ -16,8 +17,7 @@ import pytest
 
 from crane_shaper.design import design_frequency
 from crane_shaper.filter import FilterParams, ShapingFilter
-
-model = pytest.importorskip("crane_sim.model")
+from crane_sim import model
 
 V_MAX = 2.0  # [m/s]
 A_MAX = 0.3  # [m/s^2]

@@ -1,0 +1,54 @@
+"""Each package's package.xml declares what its modules import, and nothing they do not."""
+
+from __future__ import annotations
+
+import ast
+import sys
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = [
+    "crane_common",
+    "crane_sim",
+    "crane_shaper",
+    "crane_trajectory",
+    "crane_drive",
+    "crane_bringup",
+]
+# rosdep keys of the Python libraries we import
+ROSDEP = {
+    "numpy": "python3-numpy",
+    "scipy": "python3-scipy",
+    "yaml": "python3-yaml",
+    "matplotlib": "python3-matplotlib",
+}
+# none exempt: a package declares exactly the packages its modules import
+VIA_INTERFACES: set[str] = set()
+
+
+def _imports(package: str) -> set[str]:
+    names = set()
+    for path in (ROOT / package / package).glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                names |= {a.name.split(".")[0] for a in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                names.add(node.module.split(".")[0])
+    return {n for n in names if n not in sys.stdlib_module_names and n != package}
+
+
+def _declared(package: str) -> set[str]:
+    root = ET.parse(ROOT / package / "package.xml").getroot()
+    return {e.text for e in root if e.tag in ("depend", "exec_depend") and e.text}
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_package_xml_matches_the_imports(package):
+    needed = {ROSDEP.get(n, n) for n in _imports(package)}
+    declared = _declared(package)
+    assert needed - declared == set(), f"{package}: imported but not declared"
+    unused = declared - needed - VIA_INTERFACES
+    assert unused == set(), f"{package}: declared but never imported"
