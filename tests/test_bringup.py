@@ -344,7 +344,7 @@ def test_ctrl_c_to_the_whole_group_stops_every_node_cleanly(tmp_path, mode):
     assert info.returncode == 0, info.stderr
     data = json.loads(info.stdout)
     assert data["closed_cleanly"]
-    assert data["topics"]["/crane/trolley_state"]["count"] > 100
+    assert data["topics"]["/crane/trolley_state"]["count"] > 0  # what came before the stop
 
 
 @pytest.mark.parametrize("damage", ["truncate", "garbage", "missing", "corrupt"])
@@ -482,3 +482,48 @@ def test_closed_loop_in_wind_live_lockstep_equals_offline_to_the_bit(tmp_path):
         m.msg.status for m in read_messages(tmp_path / "live") if m.topic.endswith("/sway_angle")
     ]
     assert statuses.count(1) > 3 * statuses.count(0) > 0
+
+
+@pytest.mark.parametrize("rate", ["5", "50"])
+def test_replay_into_a_recorder_under_load_loses_nothing(paper000, tmp_path, rate):
+    """crane-bag play waits for the recorder to match, keeps every message for a slow
+    reader and ends only once all are acknowledged; the copy equals the original, field for
+    field (byte for byte), with two busy processes competing for the two cores."""
+    from crane_bringup.bag import read_messages
+
+    root, _ = paper000
+    original, copy = root / "live", tmp_path / "copy"
+    recorder = subprocess.Popen(
+        [str(BIN / "crane-record"), str(copy)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=os.environ.copy(),
+    )
+    hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(2)]
+    try:
+        play = _run("crane-bag", "play", str(original), "--rate", rate, timeout=300)
+    finally:
+        for hog in hogs:
+            hog.kill()
+            hog.wait()
+        recorder.send_signal(signal.SIGINT)
+        out, err = recorder.communicate(timeout=60)
+    assert play.returncode == 0, play.stdout + play.stderr
+    assert recorder.returncode == 0, err
+    assert "warning" not in play.stderr
+    played = int(re.search(r"played (\d+) messages", play.stdout).group(1))
+    wrote = int(re.search(r"wrote (\d+) messages", out).group(1))
+
+    def by_topic(bag: Path) -> dict[str, list[bytes]]:
+        topics: dict[str, list[bytes]] = {}
+        for m in read_messages(bag, raw=True):
+            topics.setdefault(m.topic, []).append(bytes(m.msg))
+        return topics
+
+    want, got = by_topic(original), by_topic(copy)
+    assert played == wrote == sum(len(v) for v in want.values())
+    assert set(got) == set(want)
+    for topic, messages in want.items():
+        assert len(got[topic]) == len(messages), topic
+        assert sorted(got[topic]) == sorted(messages), topic

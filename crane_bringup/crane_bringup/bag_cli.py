@@ -1,7 +1,8 @@
 """crane-bag: look at, replay and report recorded crane runs.
 
     crane-bag info DIR                 topics, types, counts, duration (also of a killed bag)
-    crane-bag play DIR [--rate R] [--clock] [--namespace NS]
+    crane-bag play DIR [--rate R] [--clock] [--namespace NS] [--wait-for N]
+                   [--wait-timeout S] [--ack-timeout S]
                                        publish the messages with their original timing
     crane-bag report DIR [DIR2] [--out OUT]
                                        metrics.json and report.png (two runs overlaid)
@@ -49,37 +50,73 @@ def _info(args) -> int:
     return 0
 
 
+#: the player's publishers: reliable and transient-local like the graph's, with a history
+#: deep enough that a slow subscriber (a recorder on a loaded machine) is never overtaken
+#: (a reliable writer drops its oldest unacknowledged message when the history is full)
+PLAY_QOS_DEPTH = 20_000
+
+
 def _play(args) -> int:
     import rclpy
+    from rclpy.duration import Duration
     from rclpy.node import Node
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from rosgraph_msgs.msg import Clock
 
     from crane_bringup.recorder_node import _message_class
-    from crane_common.ros import CONTROL_PUB_QOS
 
     if not args.rate > 0:
         raise BagError(f"--rate must be > 0, got {args.rate}")
+    if args.wait_for < 0 or not args.wait_timeout >= 0:
+        raise BagError("--wait-for and --wait-timeout must be >= 0")
     messages = list(read_messages(args.bag, raw=True))
     if not messages:
         raise BagError(f"{args.bag}: no messages to play")
+    qos = QoSProfile(
+        depth=PLAY_QOS_DEPTH,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL,
+    )
+
+    def target(topic: str) -> str:
+        if args.namespace and topic.startswith("/crane/"):
+            return args.namespace.rstrip("/") + topic[len("/crane") :]
+        return topic
+
     rclpy.init()
     node = Node("crane_bag_play")
-    pubs = {}
-    clock_pub = node.create_publisher(Clock, "/clock", CONTROL_PUB_QOS) if args.clock else None
+    code = 0
+    sent: dict[str, int] = {}
     try:
+        # every publisher first, so that subscribers can match before the first message
+        pubs = {}
+        for m in messages:
+            topic = target(m.topic)
+            if topic == "/clock" and args.clock:
+                continue  # generated from the log times instead
+            if topic not in pubs:
+                pubs[topic] = node.create_publisher(_message_class(m.msgtype), topic, qos)
+        clock_pub = node.create_publisher(Clock, "/clock", qos) if args.clock else None
+        every = list(pubs.values()) + ([clock_pub] if clock_pub is not None else [])
+        deadline = time.monotonic() + args.wait_timeout
+        while args.wait_for and time.monotonic() < deadline:
+            if all(p.get_subscription_count() >= args.wait_for for p in every):
+                break
+            time.sleep(0.02)
+        short = sorted(p.topic_name for p in every if p.get_subscription_count() < args.wait_for)
+        if short:
+            print(
+                f"crane-bag: warning: after {args.wait_timeout:g} s fewer than "
+                f"{args.wait_for} subscriber(s) matched on {', '.join(short)}; playing anyway",
+                file=sys.stderr,
+            )
         t0_bag = messages[0].log_time_ns
         t0_wall = time.monotonic()
         for m in messages:
-            topic = m.topic
-            if args.namespace and topic.startswith("/crane/"):
-                topic = args.namespace.rstrip("/") + topic[len("/crane") :]
-            if topic == "/clock" and clock_pub is not None:
-                continue  # generated below from the log times instead
+            topic = target(m.topic)
             pub = pubs.get(topic)
             if pub is None:
-                pub = pubs[topic] = node.create_publisher(
-                    _message_class(m.msgtype), topic, CONTROL_PUB_QOS
-                )
+                continue
             due = t0_wall + (m.log_time_ns - t0_bag) / 1e9 / args.rate
             delay = due - time.monotonic()
             if delay > 0:
@@ -89,13 +126,31 @@ def _play(args) -> int:
                 clock.clock.sec, clock.clock.nanosec = divmod(m.log_time_ns, 1_000_000_000)
                 clock_pub.publish(clock)
             pub.publish(m.msg)
-        print(f"crane-bag: played {len(messages)} messages")
+            sent[topic] = sent.get(topic, 0) + 1
+        # never end before the subscribers have everything: the last messages were lost
+        # when the process exited right after its last publish
+        unacked = [
+            p.topic_name
+            for p in every
+            if not p.wait_for_all_acked(Duration(seconds=args.ack_timeout))
+        ]
+        total = sum(sent.values())
+        print(f"crane-bag: played {total} messages on {len(sent)} topics")
+        for topic, n in sorted(sent.items()):
+            print(f"  {topic:<40} {n:>8}")
+        if unacked:
+            print(
+                f"crane-bag: NOT acknowledged within {args.ack_timeout:g} s on "
+                f"{', '.join(sorted(unacked))}: a subscriber may have lost messages",
+                file=sys.stderr,
+            )
+            code = 1
     except KeyboardInterrupt:
-        pass
+        code = 130
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return code
 
 
 def _report(args) -> int:
@@ -128,6 +183,27 @@ def main(argv: list[str] | None = None) -> int:
     s.add_argument("--rate", type=float, default=1.0)
     s.add_argument("--clock", action="store_true", help="publish /clock from the log times")
     s.add_argument("--namespace", help="replay /crane/* topics under this namespace")
+    s.add_argument(
+        "--wait-for",
+        type=int,
+        default=1,
+        metavar="N",
+        help="before playing, wait until N subscribers have matched every topic (default 1)",
+    )
+    s.add_argument(
+        "--wait-timeout",
+        type=float,
+        default=10.0,
+        metavar="S",
+        help="give up waiting for subscribers after S seconds and play (default 10)",
+    )
+    s.add_argument(
+        "--ack-timeout",
+        type=float,
+        default=30.0,
+        metavar="S",
+        help="at the end, wait up to S seconds for every subscriber's acknowledgement",
+    )
     s.set_defaults(func=_play)
     s = sub.add_parser("report", help="metrics JSON and plots")
     s.add_argument("bags", type=Path, nargs="+", metavar="DIR")

@@ -14,30 +14,43 @@ from __future__ import annotations
 import argparse
 import struct
 import sys
+import time
 from pathlib import Path
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
 from crane_bringup.bag import BagWriter, crane_topics
 from crane_common.ros import COMMAND_QOS, CONTROL_QOS, signals_deferred, stop_on_signals, wall_timer
 
-# The recorder is not in the lockstep ring: it must absorb bursts, so its queue is deep.
+# The recorder is not in the lockstep ring and must never drop what reached it: KEEP_ALL.
+# A KEEP_LAST reader that falls behind by its depth drops the oldest samples it has already
+# acknowledged (a replay at --rate 50 under load lost 19 of 24 thousand messages with
+# depth 1000); a KEEP_ALL reader acknowledges only what it keeps, so the writer holds and
+# resends the rest (the writer's own history is then the limit).
 _RECORD_CONTROL_QOS = QoSProfile(
-    depth=1000, reliability=CONTROL_QOS.reliability, durability=CONTROL_QOS.durability
+    history=HistoryPolicy.KEEP_ALL,
+    reliability=CONTROL_QOS.reliability,
+    durability=CONTROL_QOS.durability,
 )
 
-# The operator's commands: volatile, as the stages read them (COMMAND_QOS), deep.
+# The operator's commands: volatile, as the stages read them (COMMAND_QOS).
 _RECORD_COMMAND_QOS = QoSProfile(
-    depth=1000, reliability=COMMAND_QOS.reliability, durability=COMMAND_QOS.durability
+    history=HistoryPolicy.KEEP_ALL,
+    reliability=COMMAND_QOS.reliability,
+    durability=COMMAND_QOS.durability,
 )
 
 # Topics not on the control path: volatile, as their publishers offer them.
-_OTHER_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+_OTHER_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+
+#: on a stop, keep taking what has already arrived until nothing came for this long [s]
+DRAIN_QUIET_S = 0.3
+DRAIN_MAX_S = 4.0  # inside the 5 s a supervisor gives a SIGINT before its SIGTERM
 _CONTROL = {
     "trolley_state",
     "sway_angle",
@@ -78,6 +91,7 @@ class Recorder(Node):
             # The report reads the cycle's phases and goals from here.
             self.bag.set_metadata("crane.scenario", scenario.read_text())
         self.topics = crane_topics(namespace)
+        self.counts: dict[str, int] = dict.fromkeys(self.topics, 0)
         for topic, msgtype in self.topics.items():
             name = topic.rsplit(f"{namespace}/", 1)[-1].lstrip("/")
             qos = (
@@ -97,6 +111,7 @@ class Recorder(Node):
         wall_timer(self, flush_interval_s, self.bag.flush)
 
     def _on_message(self, topic: str, msgtype: str, cdr: bytes) -> None:
+        self.counts[topic] += 1
         if msgtype.endswith(("MarkerArray", "DiagnosticArray")):
             from rclpy.serialization import deserialize_message
 
@@ -112,6 +127,20 @@ class Recorder(Node):
         else:
             log_ns = stamp_of(cdr, msgtype)
         self.bag.write_raw(topic, msgtype, log_ns, bytes(cdr))
+
+
+def _drain(executor: SingleThreadedExecutor, node: Recorder) -> None:
+    """Write what is already queued when told to stop (a recorder behind its publishers
+    would otherwise drop the tail of a run), until nothing has come for DRAIN_QUIET_S."""
+    start = quiet_since = time.monotonic()
+    seen = sum(node.counts.values())
+    while rclpy.ok() and time.monotonic() - start < DRAIN_MAX_S:
+        executor.spin_once(timeout_sec=0.05)
+        now, total = time.monotonic(), sum(node.counts.values())
+        if total != seen:
+            seen, quiet_since = total, now
+        elif now - quiet_since >= DRAIN_QUIET_S:
+            return
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -138,12 +167,16 @@ def main(argv: list[str] | None = None) -> int:
         executor.add_node(node)
         while rclpy.ok() and not stop.is_set():
             executor.spin_once(timeout_sec=0.1)
+        _drain(executor, node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         if node is not None:
             with signals_deferred():  # a second Ctrl-C must not cut the metadata short
                 node.bag.close()
+            print(f"crane-record: wrote {sum(node.counts.values())} messages to {args.out}")
+            for topic, n in sorted(node.counts.items()):
+                print(f"  {topic:<40} {n:>8}")
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
