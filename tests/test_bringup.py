@@ -209,7 +209,10 @@ def _watch_states(ros_context, name: str, on_state):
 
 @pytest.mark.parametrize(
     ("victim", "duration"),
-    [("plant", None), ("shaper", None), ("trajectory", None), ("drive", None), ("drive", "12")],
+    # the drive is killed once, with --duration 12: the same quick stop as with the full
+    # scenario, and the scenario's end lands before the crane is at rest (pause_at lifted);
+    # a second full-length drive case cost 40 s of the suite's 10 min for nothing more
+    [("plant", None), ("shaper", None), ("trajectory", None), ("drive", "12")],
 )
 def test_a_node_killed_mid_move_is_named_and_the_crane_stops(
     tmp_path, victim, duration, ros_context, spin_until
