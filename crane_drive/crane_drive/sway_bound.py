@@ -253,7 +253,7 @@ def bound_at_accel(rope_m: float, accel_rms_m_s2: float, **model) -> HoldBound:
     error any linear controller reaches with that much, found by bisection on ``rho``
     (``model``: the keyword arguments of :func:`hold_bound`)."""
     lo, hi = -8.0, 4.0  # log10 rho; the acceleration falls as rho grows
-    for _ in range(40):
+    for _ in range(28):  # 12 decades / 2^28: the spend to about 1e-6 relative
         mid = 0.5 * (lo + hi)
         if hold_bound(rope_m, 10.0**mid, **model).accel_rms_m_s2 > accel_rms_m_s2:
             lo = mid
