@@ -20,9 +20,9 @@ import argparse
 import math
 import os
 import shutil
-import signal
 import sys
 import tempfile
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -123,7 +123,7 @@ def run_graph(
     record: Path | None,
     namespace: str,
     work: Path,
-    stop_flag: list[bool],
+    stop_flag: threading.Event,
 ) -> RunOutcome:
     """Run one scenario on a freshly started graph; always stops every process it started."""
     import rclpy
@@ -173,7 +173,7 @@ def run_graph(
         def spin_until(pred, timeout: float, what: str) -> str | None:
             deadline = time.monotonic() + timeout
             while not pred():
-                if stop_flag[0]:
+                if stop_flag.is_set():
                     raise Interrupted
                 died = [(n, c) for n, c in sup.dead() if n not in dead_seen]
                 if died:
@@ -287,13 +287,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"crane-bringup: {exc}", file=sys.stderr)
         return EXIT_USAGE
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    stop_flag = [False]
+    from crane_common.ros import stop_on_signals  # rclpy: loaded only once a run starts
 
-    def on_signal(signum, _frame):
-        stop_flag[0] = True
-
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
+    stop_flag = stop_on_signals()
     runs = [(scenario, args.record)]
     baseline = None if args.no_compare else scenario.baseline()
     if baseline is not None:

@@ -25,7 +25,14 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
 from crane_bringup.bag import BagWriter, crane_topics
-from crane_common.ros import COMMAND_QOS, CONTROL_QOS, signals_deferred, stop_on_signals, wall_timer
+from crane_common.ros import (
+    COMMAND_QOS,
+    CONTROL_QOS,
+    signals_deferred,
+    spin_until_stopped,
+    stop_on_signals,
+    wall_timer,
+)
 
 # The recorder is not in the lockstep ring and must never drop what reached it: KEEP_ALL.
 # A KEEP_LAST reader that falls behind by its depth drops the oldest samples it has already
@@ -165,8 +172,7 @@ def main(argv: list[str] | None = None) -> int:
         node = Recorder(args.out, args.namespace, args.flush_interval, args.scenario)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        while rclpy.ok() and not stop.is_set():
-            executor.spin_once(timeout_sec=0.1)
+        spin_until_stopped(executor, stop)
         _drain(executor, node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

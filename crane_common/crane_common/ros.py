@@ -18,7 +18,7 @@ from rcl_interfaces.msg import (
     SetParametersResult,
 )
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
@@ -269,6 +269,17 @@ def stop_on_signals() -> threading.Event:
     return stop
 
 
+def spin_until_stopped(executor: Executor, stop: threading.Event) -> None:
+    """Spin in 0.1 s ``spin_once`` steps until ``stop`` is set or the context shuts down.
+
+    Steps rather than ``spin()``: the flag is seen within 0.1 s, and this rclpy's
+    EventsExecutor.spin() ignored shutdown and SIGTERM at 100 % CPU with a 2 ms timer
+    (spin_once serves 50 ms, 1 s and 2 ms timers on time, measured over 5 s).
+    """
+    while rclpy.ok(context=executor.context) and not stop.is_set():
+        executor.spin_once(timeout_sec=0.1)
+
+
 @contextlib.contextmanager
 def signals_deferred() -> Iterator[None]:
     """Hold SIGINT and SIGTERM until the block ends (they are delivered then), so that
@@ -295,11 +306,7 @@ def run(node_factory: Callable[[], Node], args: list[str] | None = None) -> None
         kind = node.get_parameter("executor").value if node.has_parameter("executor") else ""
         executor = make_executor(kind)
         executor.add_node(node)
-        # spin_once in a loop, for every executor: it sees the flag within 0.1 s, and this
-        # rclpy's EventsExecutor.spin() ignored shutdown and SIGTERM at 100 % CPU with a
-        # 2 ms timer (spin_once serves 50 ms, 1 s and 2 ms timers on time, measured over 5 s)
-        while rclpy.ok() and not stop.is_set():
-            executor.spin_once(timeout_sec=0.1)
+        spin_until_stopped(executor, stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
