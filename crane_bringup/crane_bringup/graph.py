@@ -121,6 +121,7 @@ def check_params_file(path: Path, nodes: tuple[NodeProcess, ...]) -> None:
     if not isinstance(doc, dict):
         raise ScenarioError(f"{label}: not a ROS params file; {form}")
     names = ", ".join(n.name for n in nodes)
+    crane_values: dict[str, Any] = {}
     for section, body in doc.items():
         if not isinstance(body, dict) or set(body) != {"ros__parameters"}:
             raise ScenarioError(f"{label}: {section!r} is not a ROS params section; {form}")
@@ -144,22 +145,20 @@ def check_params_file(path: Path, nodes: tuple[NodeProcess, ...]) -> None:
             reason = specs[0].check(value)
             if reason:
                 raise ScenarioError(f"{label}: {section}: {reason}")
-    crane_values = {
-        k: v
-        for section, body in doc.items()
-        for k, v in _flatten(body["ros__parameters"] or {}).items()
-        if k.startswith("crane.")
-    }
+            if name.startswith("crane."):
+                crane_values[name] = value
     try:
         crane_desc.CraneDescription.from_parameters(crane_values)
     except ValueError as exc:
         raise ScenarioError(f"{label}: {exc}") from exc
 
 
-def check_scenario_limits(scenario: Scenario, files: list[Path]) -> None:
+def check_scenario_limits(
+    scenario: Scenario, files: list[Path], nodes: tuple[NodeProcess, ...]
+) -> None:
     """Refuse ``move_to`` targets and ``initial`` positions outside the crane's limits (as
     the params files and the scenario's own ``params:`` set them), before any node starts."""
-    plant = next(n for n in graph_nodes() if n.name == "plant")
+    plant = next(n for n in nodes if n.name == "plant")
     values = {k: v for k, v in resolve_values(plant, files).items() if k.startswith("crane.")}
     values.update({k: v for k, v in scenario.params.items() if k.startswith("crane.")})
     crane = crane_desc.CraneDescription.from_parameters(values)
@@ -199,7 +198,9 @@ def check_inputs(scenario: Scenario, user_params: Path | None, default_params: P
     check_scenario_params(scenario, nodes)
     if user_params is not None:
         check_params_file(user_params, nodes)
-    check_scenario_limits(scenario, [default_params, *([user_params] if user_params else [])])
+    check_scenario_limits(
+        scenario, [default_params, *([user_params] if user_params else [])], nodes
+    )
 
 
 def write_run_params(path: Path, scenario: Scenario, lockstep: bool) -> Path:
