@@ -40,7 +40,7 @@ DEMO := $(BUILD)/demo
 demo: setup
 	rm -rf $(DEMO) && mkdir -p $(DEMO)
 	$(VENV)/bin/crane-bringup $(SCENARIO) --record $(DEMO)/$(SCENARIO) --json $(DEMO)/summary.json
-	$(VENV)/bin/crane-bag report $(DEMO)/$(SCENARIO) $(DEMO)/$(SCENARIO)-baseline --out $(DEMO)/report
+	$(VENV)/bin/crane-bag report $(DEMO)/$(SCENARIO) $(DEMO)/$(SCENARIO)-baseline --out $(DEMO)/report --quiet
 
 test: setup
 	$(PY) -m pytest

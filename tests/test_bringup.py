@@ -115,6 +115,12 @@ def test_summary_and_report_metrics_are_within_bounds(paper000, tmp_path):
     walls = summary["paper-000"]
     assert 0.0 < walls["stepping_wall_s"] < walls["wall_s"]
     assert "s of it stepping" in live.stdout
+    # Lockstep answers every step; the plant's own counters came back with the pause.
+    timing = walls["timing"]
+    assert timing["steps"] == 3001 and timing["missed_steps"] == 0
+    assert isinstance(timing["late_steps"], int)
+    assert timing["real_time_factor"] == pytest.approx(30.0 / walls["stepping_wall_s"])
+    assert "  timing: 3001 steps, " in live.stdout
     run = summary["paper-000"]["metrics"]["run"]
     # Paper 000 Section 3 with ZVD at the force-mode frequency: sway peaks in the tens of
     # mrad and is gone after the stop; the drive never exceeds F = 20 kN.
@@ -143,6 +149,20 @@ def test_offline_run_agrees_with_the_live_lockstep_run(paper000):
         np.testing.assert_array_equal(
             getattr(live, field)[:n], getattr(offline, field)[:n], err_msg=field
         )
+
+
+def test_a_real_time_run_reports_its_late_steps_and_real_time_factor(tmp_path):
+    run = _run(
+        "crane-bringup", "paper-000", "--real-time", "--duration", "3", "--no-compare",
+        "--json", str(tmp_path / "s.json"),
+    )  # fmt: skip
+    assert run.returncode == 0, run.stdout + run.stderr
+    timing = json.loads((tmp_path / "s.json").read_text())["paper-000"]["timing"]
+    assert 300 <= timing["steps"] <= 301  # 0..3 s at 100 Hz (t = 0 may precede the start)
+    assert isinstance(timing["late_steps"], int)  # the plant's count, read after the pause
+    assert 0.8 < timing["real_time_factor"] < 1.02  # the wall clock, not lockstep's speed
+    troubled = timing["late_steps"] or timing["missed_steps"] or timing["real_time_factor"] < 0.98
+    assert ("WARNING" in run.stdout) == bool(troubled), run.stdout
 
 
 def test_unshaped_run_leaves_the_sway_the_shaper_removes(tmp_path):

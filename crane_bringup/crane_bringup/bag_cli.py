@@ -160,7 +160,8 @@ def _report(args) -> int:
     out = args.out or Path(args.bags[0]).with_name(Path(args.bags[0]).name + "-report")
     metrics = report(args.bags, out)
     for label, m in metrics.items():
-        print(format_summary(label, m))
+        if not args.quiet:
+            print(format_summary(label, m))
     print(f"crane-bag: wrote {out / 'metrics.json'} and {out / 'report.png'}")
     return 0
 
@@ -175,12 +176,14 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="crane-bag", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="command", required=True)
     s = sub.add_parser("info", help="topics, types, counts, duration")
-    s.add_argument("bag", type=Path)
-    s.add_argument("--json", action="store_true")
+    s.add_argument("bag", type=Path, help="bag directory (or a killed recording's .mcap)")
+    s.add_argument("--json", action="store_true", help="print the info as JSON")
     s.set_defaults(func=_info)
     s = sub.add_parser("play", help="publish the recorded messages with their timing")
-    s.add_argument("bag", type=Path)
-    s.add_argument("--rate", type=float, default=1.0)
+    s.add_argument("bag", type=Path, help="bag directory to play")
+    s.add_argument(
+        "--rate", type=float, default=1.0, help="speed-up over the recorded timing (default 1)"
+    )
     s.add_argument("--clock", action="store_true", help="publish /clock from the log times")
     s.add_argument("--namespace", help="replay /crane/* topics under this namespace")
     s.add_argument(
@@ -206,12 +209,20 @@ def main(argv: list[str] | None = None) -> int:
     )
     s.set_defaults(func=_play)
     s = sub.add_parser("report", help="metrics JSON and plots")
-    s.add_argument("bags", type=Path, nargs="+", metavar="DIR")
-    s.add_argument("--out", type=Path)
+    s.add_argument("bags", type=Path, nargs="+", metavar="DIR", help="one bag, or two to overlay")
+    s.add_argument(
+        "--out",
+        type=Path,
+        metavar="DIR",
+        help="where metrics.json and report.png go (default: FIRST-BAG-report beside it)",
+    )
+    s.add_argument(
+        "--quiet", action="store_true", help="print only where the files went, not the tables"
+    )
     s.set_defaults(func=_report)
     s = sub.add_parser("recover", help="rewrite a killed recording as a clean bag")
-    s.add_argument("bag", type=Path)
-    s.add_argument("out", type=Path)
+    s.add_argument("bag", type=Path, help="the killed recording's bag directory")
+    s.add_argument("out", type=Path, help="new bag directory to write (must not exist)")
     s.set_defaults(func=_recover)
     args = p.parse_args(sys.argv[1:] if argv is None else argv)
     if args.command == "report" and len(args.bags) > 2:

@@ -1,7 +1,8 @@
 """crane-bringup: start the crane graph, run a scenario, record it, print the summary.
 
     crane-bringup [SCENARIO] [--params FILE] [--record DIR] [--duration S] [--shaper KIND]
-                  [--real-time | --lockstep] [--namespace NS] [--no-compare] [--json FILE]
+                  [--real-time | --lockstep | --interactive] [--namespace NS] [--no-compare]
+                  [--json FILE]
 
 Starts plant, shaper, trajectory and drive bridge each as its own process in the namespace
 (default ``/crane``) with parameters from the installed defaults, ``--params`` and the
@@ -34,10 +35,14 @@ from crane_bringup import graph, paths
 from crane_bringup.metrics import (
     FaultStopWatch,
     RunArrays,
+    StepTiming,
     fault_stop_metrics,
     format_fault_stop,
+    format_goal,
     format_summary,
+    format_timing,
     run_metrics,
+    step_timing,
     to_json,
 )
 from crane_bringup.scenario import (
@@ -51,6 +56,7 @@ from crane_bringup.scenario import (
 from crane_bringup.supervisor import Supervisor
 
 CONNECT_TIMEOUT_S = 30.0
+INTERACTIVE_MAX_S = 3600.0  # an interactive session without --duration ends after this [s]
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 
 
@@ -66,6 +72,7 @@ class RunOutcome:
     goals: list[dict[str, Any]]
     fault_stop: dict[str, Any] | None = None
     stepping_s: float | None = None  # wall time from the scenario clock's start to its end
+    timing: StepTiming | None = None
 
 
 # The nodes whose death leaves a crane that can still be brought to rest: the plant goes on
@@ -111,6 +118,14 @@ def _arrays(log) -> RunArrays:
     )
 
 
+def _timing(log, counters: dict[str, str] | None, lockstep: bool, stepping_s: float):
+    answered = [round(t * 1e9) in log.trolley_force for t in log.t]
+    late = None
+    if counters is not None:
+        late = int(counters["lockstep_timeouts" if lockstep else "late_steps"])
+    return step_timing(np.array(log.t), np.array(answered), late, stepping_s)
+
+
 def goals_by_time(scenario: Scenario) -> dict[float, dict[str, float]]:
     return {e.t: vars(e.action) for e in scenario.timeline if isinstance(e.action, MoveAction)}
 
@@ -124,8 +139,13 @@ def run_graph(
     namespace: str,
     work: Path,
     stop_flag: threading.Event,
+    interactive: bool = False,
 ) -> RunOutcome:
-    """Run one scenario on a freshly started graph; always stops every process it started."""
+    """Run one scenario on a freshly started graph; always stops every process it started.
+
+    ``interactive``: the player publishes no joystick, and the first Ctrl-C (``stop_flag``)
+    ends the run as its end would (summary and all); a second one interrupts.
+    """
     import rclpy
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
@@ -164,7 +184,12 @@ def run_graph(
         for node in nodes:
             sup.start(node.name, [str(bin_dir / node.executable), *ros_args], env)
         player = ScenarioPlayer(
-            scenario, lockstep, namespace, record=record is not None, context=context
+            scenario,
+            lockstep,
+            namespace,
+            record=record is not None,
+            operator=not interactive,
+            context=context,
         )
         executor.add_node(player)
 
@@ -202,8 +227,21 @@ def run_graph(
         print(f"crane-bringup: graph connected, scenario clock started ({pids})", flush=True)
         budget = scenario.duration * (1.5 if not lockstep else 20.0) + 60.0
         stepping_from = time.monotonic()
-        failure = spin_until(lambda: player.done, budget, "running the scenario")
+        if interactive:
+            print(
+                "crane-bringup: interactive: drive the crane with crane-teleop (or a joy "
+                "node); Ctrl-C ends the session",
+                flush=True,
+            )
+        failure = spin_until(
+            lambda: player.done or (interactive and stop_flag.is_set()),
+            budget,
+            "running the scenario",
+        )
         stepping_s = time.monotonic() - stepping_from
+        if interactive and stop_flag.is_set():
+            stop_flag.clear()  # the session's end; a second Ctrl-C interrupts the finishing
+            player.end_now()
         if failure:
             fault = None
             if set(dead_seen) & CAN_STOP_WITHOUT:
@@ -215,8 +253,12 @@ def run_graph(
         spin_until(player.last_step_answered, 5.0, "finishing")
         paused = player.pause_plant()
         spin_until(paused.done, 5.0, "finishing")
+        spin_until(lambda: player.paused_plant_counters() is not None, 3.0, "finishing")
+        timing = _timing(player.log, player.paused_plant_counters(), lockstep, stepping_s)
         metrics = run_metrics(_arrays(player.log), scenario.phases(), goals_by_time(scenario))
-        return RunOutcome(EXIT_OK, metrics, "done", player.log.goals, stepping_s=stepping_s)
+        return RunOutcome(
+            EXIT_OK, metrics, "done", player.log.goals, stepping_s=stepping_s, timing=timing
+        )
     finally:
         # Nodes first, the recorder last so that it has every message the nodes sent.
         sup.stop([n.name for n in nodes if n.name in sup.children])
@@ -228,32 +270,74 @@ def run_graph(
         context.try_shutdown()
 
 
-def parse_args(argv: list[str]) -> argparse.Namespace:
-    p = argparse.ArgumentParser(prog="crane-bringup", description=__doc__.split("\n\n")[0])
+def add_run_arguments(p: argparse.ArgumentParser) -> None:
+    """The arguments crane-bringup and crane-offline share (one meaning, one help text)."""
     p.add_argument(
         "scenario",
         nargs="?",
         default="koper-demo",
-        help="installed scenario name or a YAML file (default: koper-demo)",
+        help="installed scenario name (crane_bringup/scenarios) or a YAML file "
+        "(default: koper-demo)",
     )
-    p.add_argument("--params", type=Path, help="ROS params file applied after the defaults")
-    p.add_argument("--record", type=Path, help="write a rosbag2 MCAP bag to this directory")
-    p.add_argument("--duration", type=float, help="override the scenario duration [s]")
     p.add_argument(
-        "--shaper", help="override the shaper kind (none, zv, zvd, zvdd, mzv, ei, ei2, ei3)"
+        "--params",
+        type=Path,
+        metavar="FILE",
+        help="ROS 2 params file (/**: ros__parameters: ...) applied over the installed "
+        "defaults and under the scenario's params",
+    )
+    p.add_argument(
+        "--record",
+        type=Path,
+        metavar="DIR",
+        help="write a rosbag2 MCAP bag to this directory (must not exist; the baseline "
+        "run goes to DIR-baseline)",
+    )
+    p.add_argument("--duration", type=float, metavar="S", help="override the scenario duration [s]")
+    p.add_argument(
+        "--shaper",
+        metavar="KIND",
+        help="override the shaper kind (none, zv, zvd, zvdd, mzv, ei, ei2, ei3)",
     )
     p.add_argument(
         "--sway-control",
         choices=SWAY_CONTROL_MODES,
         help="override sway_control.mode of the drive's closed loop (off, damping, positioning)",
     )
+    p.add_argument(
+        "--namespace",
+        default="/crane",
+        metavar="NS",
+        help="namespace of the crane's nodes and topics (default /crane; /crane2 for a "
+        "second crane)",
+    )
+    p.add_argument(
+        "--no-compare", action="store_true", help="skip the scenario's baseline run (compare)"
+    )
+    p.add_argument(
+        "--json",
+        type=Path,
+        metavar="FILE",
+        help="also write the summary as strict JSON (NaN as null)",
+    )
+
+
+def parse_args(argv: list[str]) -> argparse.Namespace:
+    p = argparse.ArgumentParser(prog="crane-bringup", description=__doc__.split("\n\n")[0])
+    add_run_arguments(p)
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--real-time", action="store_true", help="run on the wall clock")
     mode.add_argument("--lockstep", action="store_true", help="run as fast as possible (default)")
-    p.add_argument("--namespace", default="/crane", help="node namespace (default /crane)")
-    p.add_argument("--no-compare", action="store_true", help="skip the baseline run")
-    p.add_argument("--json", type=Path, help="also write the summary metrics as JSON")
-    p.add_argument("--keep-logs", type=Path, help="keep the node logs in this directory")
+    mode.add_argument(
+        "--interactive",
+        action="store_true",
+        help="real time with nothing scripted: the scenario's crane and start only, driven "
+        "by crane-teleop or a joy node; ends on Ctrl-C (or after --duration, default "
+        f"{INTERACTIVE_MAX_S:g} s) with the summary",
+    )
+    p.add_argument(
+        "--keep-logs", type=Path, metavar="DIR", help="keep the node logs in this directory"
+    )
     return p.parse_args(argv)
 
 
@@ -273,6 +357,8 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
 
 def prepare(args: argparse.Namespace) -> Scenario:
     scenario = scenario_from_args(args)
+    if args.interactive:
+        scenario = scenario.interactive(args.duration or INTERACTIVE_MAX_S)
     if args.record is not None and args.record.exists():
         raise ScenarioError(f"--record {args.record} exists already; a bag is never overwritten")
     graph.check_inputs(scenario, args.params, paths.default_params_file())
@@ -294,13 +380,13 @@ def main(argv: list[str] | None = None) -> int:
     baseline = None if args.no_compare else scenario.baseline()
     if baseline is not None:
         runs.append((baseline, Path(f"{args.record}-baseline") if args.record else None))
-    lockstep = not args.real_time
+    lockstep = not (args.real_time or args.interactive)
     work = Path(tempfile.mkdtemp(prefix="crane-bringup-"))
     summary: dict[str, Any] = {}
     code = EXIT_OK
     try:
         for sc, record in runs:
-            mode = "lockstep" if lockstep else "real time"
+            mode = "interactive" if args.interactive else "lockstep" if lockstep else "real time"
             print(
                 f"crane-bringup: {sc.name}: {sc.duration:g} s simulated, {mode}, shaper "
                 f"{sc.shaper_kind}, planner {sc.planner_profile}",
@@ -315,6 +401,7 @@ def main(argv: list[str] | None = None) -> int:
                 namespace=args.namespace,
                 work=work,
                 stop_flag=stop_flag,
+                interactive=args.interactive,
             )
             wall = time.monotonic() - started
             if outcome.exit_code != EXIT_OK:
@@ -323,14 +410,12 @@ def main(argv: list[str] | None = None) -> int:
                 if outcome.fault_stop is not None:
                     summary[sc.name] = {"fault_stop": outcome.fault_stop, "wall_s": wall}
                 break
-            assert outcome.stepping_s is not None
+            assert outcome.stepping_s is not None and outcome.timing is not None
             head = f"{sc.name} ({wall:.1f} s wall, {outcome.stepping_s:.1f} s of it stepping)"
             print(format_summary(head, outcome.metrics))
             for g in outcome.goals:
-                print(
-                    f"  move at t={g['t_sent']:.2f} s: {g.get('status', 'no result')}, "
-                    f"{g.get('message', '')}"
-                )
+                print(format_goal(g))
+            print(format_timing(outcome.timing, real_time=not lockstep))
             if record:
                 print(f"  bag: {record}")
             summary[sc.name] = {
@@ -338,6 +423,7 @@ def main(argv: list[str] | None = None) -> int:
                 "goals": outcome.goals,
                 "wall_s": wall,
                 "stepping_wall_s": outcome.stepping_s,
+                "timing": outcome.timing.as_dict(),
             }
     except Interrupted:
         print("crane-bringup: interrupted; every node stopped", file=sys.stderr)

@@ -206,6 +206,92 @@ def format_summary(title: str, metrics: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def format_goal(goal: dict[str, Any]) -> str:
+    """One line for a move goal of the run, its outcome in words."""
+    head = f"  move at t={goal['t_sent']:.2f} s: "
+    if "status" in goal:
+        message = goal.get("message") or ""
+        return head + goal["status"] + (f", {message}" if message else "")
+    if goal.get("accepted") is None:
+        return head + "never answered by the trajectory node"
+    if not goal["accepted"]:
+        return head + "rejected by the trajectory node"
+    return head + "still running when the run ended (no result)"
+
+
+@dataclass(frozen=True)
+class StepTiming:
+    """How well a run kept its clock (from bringup's side and the plant's own counters).
+
+    ``late_steps``: real time, steps whose drive force had not come by the next tick (the
+    plant applied the previous force for one more period); lockstep, steps that timed out
+    waiting for it. ``missed_steps``: state steps that no drive force answered at all.
+    ``real_time_factor``: simulated seconds per wall second while stepping.
+    """
+
+    steps: int
+    late_steps: int | None  # None: the plant's counters never came
+    missed_steps: int
+    simulated_s: float
+    stepping_wall_s: float
+
+    @property
+    def real_time_factor(self) -> float:
+        return self.simulated_s / self.stepping_wall_s if self.stepping_wall_s > 0 else math.nan
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "steps": self.steps,
+            "late_steps": self.late_steps,
+            "missed_steps": self.missed_steps,
+            "simulated_s": self.simulated_s,
+            "stepping_wall_s": self.stepping_wall_s,
+            "real_time_factor": self.real_time_factor,
+        }
+
+
+def step_timing(
+    t: np.ndarray, answered: np.ndarray, late_steps: int | None, stepping_wall_s: float
+) -> StepTiming:
+    """:class:`StepTiming` of a run: ``t`` the state steps' times [s], ``answered`` whether a
+    drive force with that stamp arrived. The last step is excluded from the missed count: a
+    run that ends may stop before the drive's answer to it is read."""
+    t = np.asarray(t, dtype=float)
+    answered = np.asarray(answered, dtype=bool)
+    missed = int(np.count_nonzero(~answered[:-1])) if len(answered) > 1 else 0
+    return StepTiming(
+        steps=len(t),
+        late_steps=late_steps,
+        missed_steps=missed,
+        simulated_s=float(t[-1] - t[0]) if len(t) > 1 else 0.0,
+        stepping_wall_s=stepping_wall_s,
+    )
+
+
+def format_timing(timing: StepTiming, real_time: bool) -> str:
+    """The timing line of the summary, and a WARNING line when a step was late or missed
+    or a real-time run fell behind the wall clock (by more than 2 %)."""
+    late = "?" if timing.late_steps is None else str(timing.late_steps)
+    late_what = "late" if real_time else "timed out"
+    line = (
+        f"  timing: {timing.steps} steps, {late} {late_what}, {timing.missed_steps} "
+        f"unanswered; {timing.real_time_factor:.2f}x real time"
+    )
+    problems = []
+    if timing.late_steps:
+        problems.append(f"{timing.late_steps} steps {late_what}")
+    if timing.late_steps is None:
+        problems.append("the plant's step counters never came")
+    if timing.missed_steps:
+        problems.append(f"{timing.missed_steps} steps no drive force answered")
+    if real_time and timing.real_time_factor < 0.98:
+        problems.append(f"the run fell behind the wall clock ({timing.real_time_factor:.2f}x)")
+    if problems:
+        clean = "an undisturbed real-time run" if real_time else "a clean lockstep run"
+        line += f"\n  WARNING: {'; '.join(problems)} (the figures above are not those of {clean})"
+    return line
+
+
 # A fault stop (a node died mid-run) is over when every travel speed has stayed under
 # REST_SPEED_M_S for FAULT_SETTLE_S simulated seconds; it is given up FAULT_MAX_S after the
 # fault. The rest speed allows for a quick-stopped drive that gives way to the swinging load.

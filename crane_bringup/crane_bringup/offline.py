@@ -1,7 +1,7 @@
 """crane-offline: run a scenario through the very same cores, without a ROS graph.
 
-    crane-offline SCENARIO --record DIR [--params FILE] [--shaper KIND] [--duration S]
-                  [--no-compare] [--json FILE]
+    crane-offline [SCENARIO] [--record DIR] [--params FILE] [--shaper KIND] [--duration S]
+                  [--sway-control MODE] [--namespace NS] [--no-compare] [--json FILE]
 
 Each control step k does in one loop what the lockstep graph does across processes: the
 plant's output at t_k, the scenario's actions due at t_k (joystick, goals, cancels), the
@@ -24,10 +24,9 @@ import numpy as np
 
 from crane_bringup import graph, paths
 from crane_bringup.bag import CRANE_TOPICS, BagWriter, full_topic
-from crane_bringup.bringup import scenario_from_args
-from crane_bringup.metrics import RunArrays, format_summary, run_metrics, to_json
+from crane_bringup.bringup import add_run_arguments, scenario_from_args
+from crane_bringup.metrics import RunArrays, format_goal, format_summary, run_metrics, to_json
 from crane_bringup.scenario import (
-    SWAY_CONTROL_MODES,
     CancelAction,
     JoystickAction,
     MoveAction,
@@ -306,15 +305,7 @@ def run_case(scenario: Scenario) -> tuple[dict[str, np.ndarray], dict[str, Any]]
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="crane-offline", description=__doc__.split("\n\n")[0])
-    p.add_argument("scenario")
-    p.add_argument("--record", type=Path, help="write a rosbag2 MCAP bag to this directory")
-    p.add_argument("--params", type=Path)
-    p.add_argument("--shaper")
-    p.add_argument("--duration", type=float)
-    p.add_argument("--sway-control", choices=SWAY_CONTROL_MODES)
-    p.add_argument("--no-compare", action="store_true")
-    p.add_argument("--json", type=Path)
-    p.add_argument("--namespace", default="/crane")
+    add_run_arguments(p)  # the same as crane-bringup's; --namespace names the bag's topics
     args = p.parse_args(sys.argv[1:] if argv is None else argv)
     import tempfile
 
@@ -345,10 +336,7 @@ def main(argv: list[str] | None = None) -> int:
             wall = time.monotonic() - started
             print(format_summary(f"{sc.name} offline ({wall:.1f} s wall)", result["metrics"]))
             for g in result["goals"]:
-                print(
-                    f"  move at t={g['t_sent']:.2f} s: {g.get('status', 'no result')}, "
-                    f"{g.get('message', '')}"
-                )
+                print(format_goal(g))
             summary[sc.name] = result
     if args.json:
         args.json.write_text(to_json(summary))

@@ -19,6 +19,7 @@ from typing import Any
 
 from action_msgs.msg import GoalStatus
 from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
@@ -64,12 +65,16 @@ class ScenarioPlayer(Node):
         lockstep: bool,
         namespace: str = "/crane",
         record: bool = False,
+        operator: bool = True,
         **kwargs: Any,
     ) -> None:
         super().__init__("scenario_player", namespace=namespace, **kwargs)
         self.scenario = scenario
         self.lockstep = lockstep
         self.record = record
+        # False in interactive mode: the joystick is someone else's (crane-teleop, a joy
+        # node), and the player publishes none, not even a zero one.
+        self.operator = operator
         self.log = RunLog()
         self.done = False
         self.started = False
@@ -81,7 +86,11 @@ class ScenarioPlayer(Node):
         self._held_stamp = None
         self._ahead_ns: int | None = None  # stamp of the next step's joystick, sent ahead
         self._period_ns = round(NS_PER_S / scenario.control_rate)
-        self._joy_pub = self.create_publisher(JoystickCommand, "joystick", CONTROL_PUB_QOS)
+        self._joy_pub = (
+            self.create_publisher(JoystickCommand, "joystick", CONTROL_PUB_QOS)
+            if operator
+            else None
+        )
         self.create_subscription(TrolleyState, "trolley_state", self._on_state, CONTROL_QOS)
         # the summary judges the true sway (the sensor's reading may be held, late or lost)
         self.create_subscription(SwayAngle, "sway_angle_true", self._on_sway, CONTROL_QOS)
@@ -95,6 +104,11 @@ class ScenarioPlayer(Node):
             result_service_qos_profile=ACTION_SERVICE_QOS,
         )
         self._plant_params = self.create_client(SetParameters, "plant/set_parameters")
+        # The plant's own step counters (late steps), read from its /diagnostics status once
+        # it is paused at the end (it reports at once on pausing).
+        self._plant_status_name = f"{namespace.rstrip('/')}/plant"
+        self.plant_counters: dict[str, str] | None = None
+        self.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 10)
         self._sent: dict[int, tuple[MoveTo.Goal, dict[str, Any], float]] = {}
         wall_timer(self, 0.5, self._resend_unanswered_goals)
 
@@ -140,8 +154,8 @@ class ScenarioPlayer(Node):
         # The joystick's readers are volatile (COMMAND_QOS): a message sent before DDS has
         # matched a reader is lost to it, so wait for the match itself (counted by DDS,
         # not by the graph, which can show a reader a little earlier).
-        matched = self._joy_pub.get_subscription_count()
-        if matched < len(subscribers["joystick"]):
+        matched = self._joy_pub.get_subscription_count() if self._joy_pub else 0
+        if self._joy_pub and matched < len(subscribers["joystick"]):
             missing.append(
                 f"joystick matched by DDS to {matched} of {len(subscribers['joystick'])} readers"
             )
@@ -163,7 +177,18 @@ class ScenarioPlayer(Node):
         return held is not None and stamp_ns(held) in self.log.trolley_force
 
     def pause_plant(self) -> Any:
+        self.plant_counters = None  # the counters of a paused plant are awaited afresh
         return self._set_plant_paused(True)
+
+    def paused_plant_counters(self) -> dict[str, str] | None:
+        """The paused plant's counters (its /diagnostics key values), once they came."""
+        c = self.plant_counters
+        return c if c is not None and c.get("paused") == "True" else None
+
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            if status.name == self._plant_status_name:
+                self.plant_counters = {kv.key: kv.value for kv in status.values}
 
     def _set_plant_paused(self, paused: bool) -> Any:
         value = ParameterValue(type=ParameterType.PARAMETER_BOOL, bool_value=paused)
@@ -305,6 +330,10 @@ class ScenarioPlayer(Node):
             residual_sway=result.residual_sway,
         )
 
+    def end_now(self) -> None:
+        """End the run at the step seen last (interactive mode: the operator's Ctrl-C)."""
+        self.done = True
+
     def enter_fault(self) -> None:
         """A node died: stop the scenario and keep answering steps while the crane stops.
 
@@ -332,6 +361,8 @@ class ScenarioPlayer(Node):
             self._publish_ahead(stamp_ns(self._held_stamp))
 
     def _publish_joystick(self, stamp=None) -> None:
+        if self._joy_pub is None:
+            return
         d = self._demand
         msg = JoystickCommand(trolley=d.trolley, gantry=d.gantry, hoist=d.hoist, enable=d.enable)
         msg.header.stamp = self._held_stamp if stamp is None else stamp

@@ -131,6 +131,11 @@ class Scenario:
             self, duration=duration, timeline=tuple(e for e in self.timeline if e.t <= duration)
         )
 
+    def interactive(self, duration: float) -> Scenario:
+        """The scenario's crane, parameters and initial state with nothing scripted: no
+        timeline (so no joystick and no goals from the player) and no baseline run."""
+        return replace(self.with_duration(duration), timeline=(), compare={})
+
     def baseline(self) -> Scenario | None:
         """The same cycle without anti-sway (the ``compare`` section), or None."""
         if not self.compare:

@@ -51,6 +51,10 @@ class Supervisor:
                 stdin=subprocess.DEVNULL,
                 env=env,
                 preexec_fn=_die_with_parent,
+                # Its own process group: a terminal's Ctrl-C reaches the bringup only, which
+                # then stops the nodes in order (the recorder last) or, interactively, ends
+                # the session with its summary.
+                process_group=0,
             )
         child = Child(name, argv, process, log_path)
         self.children[name] = child

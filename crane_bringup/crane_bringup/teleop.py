@@ -50,28 +50,54 @@ def on_key(state: TeleopState, key: int, step: float) -> TeleopState:
     return state
 
 
+class JoystickSender:
+    """Publishes a :class:`TeleopState` as the operator's ``JoystickCommand`` on ``joystick``
+    (COMMAND_QOS: reliable, volatile), stamped with the node's clock."""
+
+    def __init__(self, node) -> None:
+        from crane_common.ros import COMMAND_QOS
+        from crane_interfaces.msg import JoystickCommand
+
+        self._node = node
+        self._msg_type = JoystickCommand
+        self.publisher = node.create_publisher(JoystickCommand, "joystick", COMMAND_QOS)
+
+    def send(self, s: TeleopState) -> None:
+        msg = self._msg_type(trolley=s.trolley, gantry=s.gantry, hoist=s.hoist, enable=s.enable)
+        msg.header.stamp = self._node.get_clock().now().to_msg()
+        self.publisher.publish(msg)
+
+
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="crane-teleop", description=__doc__.split("\n\n")[0])
-    p.add_argument("--namespace", default="/crane")
-    p.add_argument("--rate", type=float, default=20.0)
-    p.add_argument("--step", type=float, default=0.25)
+    p = argparse.ArgumentParser(
+        prog="crane-teleop",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--namespace", default="/crane", help="the crane's namespace (default /crane)")
+    p.add_argument(
+        "--rate",
+        type=float,
+        default=20.0,
+        help="joystick messages per second [Hz] (default 20; the shaper's joystick_timeout "
+        "stops the crane if they stop coming)",
+    )
+    p.add_argument(
+        "--step",
+        type=float,
+        default=0.25,
+        help="demand added per arrow key press, as a fraction of full speed, in (0, 1] "
+        "(default 0.25)",
+    )
     args = p.parse_args(sys.argv[1:] if argv is None else argv)
     if not (0 < args.step <= 1) or not args.rate > 0:
         p.error("--step must be in (0, 1] and --rate > 0")
     import rclpy
     from rclpy.node import Node
 
-    from crane_common.ros import COMMAND_QOS
-    from crane_interfaces.msg import JoystickCommand
-
     rclpy.init()
     node = Node("teleop", namespace=args.namespace)
-    pub = node.create_publisher(JoystickCommand, "joystick", COMMAND_QOS)
-
-    def send(s: TeleopState) -> None:
-        msg = JoystickCommand(trolley=s.trolley, gantry=s.gantry, hoist=s.hoist, enable=s.enable)
-        msg.header.stamp = node.get_clock().now().to_msg()
-        pub.publish(msg)
+    send = JoystickSender(node).send
 
     def loop(screen) -> None:
         screen.timeout(int(1000 / args.rate))

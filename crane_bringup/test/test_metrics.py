@@ -95,3 +95,56 @@ def test_offline_json_is_strict_json_with_the_kept_axes_as_null(tmp_path):
     data = _strict(text)
     assert "NaN" not in text
     assert None in data["paper-001"]["goals"][0]["goal"].values()
+
+
+@pytest.mark.parametrize(
+    "goal, words",
+    [
+        (
+            {"t_sent": 0.5, "accepted": True, "status": "succeeded", "message": "arrived"},
+            "  move at t=0.50 s: succeeded, arrived",
+        ),
+        ({"t_sent": 0.5, "accepted": True, "status": "canceled", "message": ""}, ": canceled"),
+        ({"t_sent": 0.5, "accepted": True}, ": still running when the run ended (no result)"),
+        ({"t_sent": 0.5, "accepted": False}, ": rejected by the trajectory node"),
+        ({"t_sent": 0.5, "accepted": None}, ": never answered by the trajectory node"),
+    ],
+)
+def test_every_move_outcome_is_said_in_words_without_a_dangling_comma(goal, words):
+    line = metrics.format_goal(goal)
+    assert line.endswith(words)
+    assert not line.rstrip().endswith(",")
+
+
+def test_step_timing_counts_unanswered_steps_but_not_the_last_one():
+    t = np.arange(11) * 0.01
+    answered = np.ones(11, dtype=bool)
+    answered[[3, 4, 10]] = False  # the last step's answer may not be read before the end
+    timing = metrics.step_timing(t, answered, late_steps=2, stepping_wall_s=0.2)
+    assert (timing.steps, timing.missed_steps, timing.late_steps) == (11, 2, 2)
+    assert timing.real_time_factor == pytest.approx(0.1 / 0.2)
+    assert json.loads(to_json(timing.as_dict()))["real_time_factor"] == pytest.approx(0.5)
+
+
+@pytest.mark.parametrize(
+    "late, missed, sim_s, real_time, warns",
+    [
+        (0, 0, 10.0, True, None),
+        (604, 0, 10.0, True, "604 steps late"),
+        (0, 3, 10.0, True, "3 steps no drive force answered"),
+        (0, 0, 9.0, True, "fell behind the wall clock (0.90x)"),
+        (None, 0, 10.0, True, "counters never came"),
+        (0, 0, 40.0, False, None),  # lockstep: faster than real time is the point
+        (5, 0, 40.0, False, "5 steps timed out"),
+    ],
+)
+def test_the_timing_line_warns_exactly_when_the_clock_was_not_kept(
+    late, missed, sim_s, real_time, warns
+):
+    timing = metrics.StepTiming(1001, late, missed, sim_s, stepping_wall_s=10.0)
+    text = metrics.format_timing(timing, real_time)
+    assert text.startswith("  timing: 1001 steps, ")
+    if warns is None:
+        assert "WARNING" not in text
+    else:
+        assert "WARNING" in text and warns in text

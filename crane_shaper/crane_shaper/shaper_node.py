@@ -70,6 +70,7 @@ class ShaperNode(Node):
         wall_timer(self, WATCH_PERIOD_S, self._on_watch)
         # a rejected demand warns on /diagnostics for this long after the last one [s, wall]
         self._rejections = RecentIncrease(REJECT_WARN_S)
+        self._operator_sources: list[str] = []  # nodes publishing joystick (seen at 1 Hz)
         Diagnostics(self, self._report)
 
     def _build(self, values: dict[str, Any]) -> ShaperConfig:
@@ -105,6 +106,27 @@ class ShaperNode(Node):
         if not self._lockstep:
             self._take(_demand(msg))
         self._answer(self._barrier.offer("joystick", stamp_ns(msg.header.stamp), msg, wall_now()))
+
+    def _check_operator_sources(self) -> list[str]:
+        """The nodes publishing ``joystick``; warns once each time there are two or more.
+
+        Two operator sources on one topic (the scenario player's joystick and a
+        crane-teleop, or a second teleop) fight: the newest message wins, so neither drives
+        the crane as meant. This rclpy's MessageInfo names no publisher (and the events
+        executor fails on message-info callbacks), so the graph is what tells them apart.
+        """
+        topic = self.resolve_topic_name("joystick")
+        names = sorted(
+            f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+            for i in self.get_publishers_info_by_topic(topic)
+        )
+        if len(names) > 1 and names != self._operator_sources:
+            self.get_logger().warn(
+                f"{len(names)} operator sources publish joystick: {', '.join(names)}; the "
+                "newest message wins, so neither drives the crane as meant"
+            )
+        self._operator_sources = names
+        return names
 
     def _on_joy(self, msg: Joy) -> None:
         self._take(map_joy(msg, self._gate.values))
@@ -151,8 +173,13 @@ class ShaperNode(Node):
             **lockstep,
             **{f"rejected_{k}": v for k, v in sorted(c.rejected.items())},
         }
+        sources = self._check_operator_sources()
+        values["joystick_publishers"] = ",".join(sources)
         if lost:
             return WARN, lost, values
+        if len(sources) > 1:
+            warning = f"{len(sources)} operator sources on joystick: {', '.join(sources)}"
+            return WARN, warning, values
         if self._rejections.update(sum(c.rejected.values()), time.monotonic()):
             return WARN, "joystick demands rejected (set to zero: sway-free stop)", values
         return OK, "shaping", values

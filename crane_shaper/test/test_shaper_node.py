@@ -225,3 +225,23 @@ def test_a_default_qos_publisher_drives_the_shaper(rig):
     v = [ref.trolley_velocity for ref in r.steps(300)]  # 3 s into the shaped ramp to 1 m/s
     assert 0.1 < v[-1] < 0.5 * V_MAX
     assert all(b >= a - 1e-12 for a, b in zip(v, v[1:], strict=False))
+
+
+def test_two_operator_sources_on_joystick_are_named_on_diagnostics(rig, ros_context):
+    """The scenario player and a crane-teleop both on joystick: the newest message wins."""
+    from crane_common.ros import OK, WARN
+
+    r = rig(joystick_timeout=30.0)
+    assert r.shaper._report()[:2] == (OK, "shaping")  # one source: the rig
+    teleop = Node("teleop", namespace="crane", context=ros_context)
+    try:
+        teleop.create_publisher(JoystickCommand, "joystick", 10)
+        r.executor.add_node(teleop)
+        assert r.spin_until(r.executor, lambda: r.shaper._report()[0] == WARN, 5.0)
+        level, message, values = r.shaper._report()
+        assert message == "2 operator sources on joystick: /crane/rig, /crane/teleop"
+        assert values["joystick_publishers"] == "/crane/rig,/crane/teleop"
+    finally:
+        r.executor.remove_node(teleop)
+        teleop.destroy_node()
+    assert r.spin_until(r.executor, lambda: r.shaper._report()[0] == OK, 5.0)

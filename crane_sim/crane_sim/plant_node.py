@@ -97,7 +97,7 @@ class PlantNode(Node):
         period = 1.0 / values["publish_rate"]
         self._rt_timer = wall_timer(self, period / values["real_time_factor"], self._on_rt_tick)
         self._lockstep_timer = wall_timer(self, WATCH_PERIOD_S, self._on_lockstep_watch)
-        Diagnostics(self, self._report)
+        self._diagnostics = Diagnostics(self, self._report)
 
     # --- parameters -------------------------------------------------------------------
     def _build(self, values: dict[str, Any]):
@@ -127,6 +127,7 @@ class PlantNode(Node):
         if hasattr(self, "_barrier"):
             self._barrier.timeout_s = values["lockstep_timeout"]
         was_holding = self._holding
+        pausing = values["paused"] and not self._paused
         self._paused = values["paused"]
         self._pause_at = values["pause_at"]
         self._mode = values["clock_mode"]
@@ -138,6 +139,10 @@ class PlantNode(Node):
             self._rt_timer.timer_period_ns = round(
                 1e9 * self._dt_control / values["real_time_factor"]
             )
+        if pausing and hasattr(self, "_diagnostics"):
+            # The step counters as they are now, without waiting for the next period: this is
+            # how bringup reads the late steps of a run it has just paused.
+            self._diagnostics.publish()
         if was_holding and not self._holding and self._held:
             self._held = False
             self._advance_and_publish()  # the step its force answered while holding
