@@ -88,50 +88,93 @@ def bag_metrics(path: Path) -> dict[str, Any]:
     return out
 
 
-def plot(runs: list[tuple[str, RunArrays]], out_png: Path) -> Path:
+PANELS = (
+    "position [m]",
+    "trolley speed [m/s]",
+    "sway angle [rad]",
+    "drive force [kN]",
+    "rope length [m]",
+    "load x - its final value [m]",
+)
+MOVED_TOL = 1e-6  # an axis whose position, sway and force all stay within this is not drawn
+
+
+def _moved(*arrays: np.ndarray) -> bool:
+    return any(a.size and np.nanmax(a) - np.nanmin(a) > MOVED_TOL for a in arrays)
+
+
+def _draw_run(ax, label: str, colour: str, r: RunArrays, gantry: bool) -> None:
+    """One run's lines on the report's panels, all in ``colour``."""
+
+    def line(a, y, style="-", what="", **kw):
+        a.plot(r.t, y, style, color=colour, label=f"{label} {what}".strip(), **kw)
+        a.lines[-1].set_gid(f"{label}:{what or 'value'}")
+
+    line(ax[0], r.trolley_position, what="trolley")
+    if gantry:
+        line(ax[0], r.gantry_position, "--", what="gantry")
+    line(ax[0], r.load_position, ":", what="load (x)")
+    line(ax[1], r.trolley_velocity)
+    if r.measured_trolley_angle is not None:
+        line(ax[2], r.measured_trolley_angle, ".", what="sensor", ms=1.5, alpha=0.5)
+    if r.estimated_trolley_angle is not None:
+        line(ax[2], r.estimated_trolley_angle, "-.", what="estimate", lw=0.8)
+    line(ax[2], r.trolley_angle, what="trolley")
+    if gantry:
+        line(ax[2], r.gantry_angle, "--", what="gantry")
+    line(ax[3], r.trolley_force / 1e3, what="trolley")
+    if gantry:
+        line(ax[3], r.gantry_force / 1e3, "--", what="gantry")
+    line(ax[4], r.rope_length)
+    # the load's position relative to where it is at the end of the run
+    line(ax[5], r.load_position - r.load_position[-1], what="load x")
+
+
+def figure(runs: list[tuple[str, RunArrays]], phases: list[tuple[str, float, float]] | None = None):
+    """The report's figure: one colour per run in every panel (line style = what is drawn:
+    trolley solid, gantry dashed, load dotted), the gantry only if it moved in some run, the
+    scenario's phases shaded and named, each legend right of its panel (off the data).
+
+    Every line's ``gid`` is ``"<run label>:<what>"`` and every phase span's
+    ``"phase:<name>"``, so a test reads the figure's artists, not its pixels.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.transforms import blended_transform_factory
 
-    fig, ax = plt.subplots(6, 1, figsize=(10, 15), sharex=True)
-    for label, r in runs:
-        ax[0].plot(r.t, r.trolley_position, label=f"{label} trolley")
-        ax[0].plot(r.t, r.gantry_position, "--", label=f"{label} gantry")
-        ax[0].plot(r.t, r.load_position, ":", label=f"{label} load (x)")
-        # the load's position relative to where it is at the end of the run
-        ax[5].plot(r.t, r.load_position - r.load_position[-1], label=f"{label} load x")
-        if r.measured_trolley_angle is not None:
-            ax[2].plot(r.t, r.measured_trolley_angle, ",", alpha=0.5, label=f"{label} sensor")
-        if r.estimated_trolley_angle is not None:
-            ax[2].plot(r.t, r.estimated_trolley_angle, "-.", lw=0.8, label=f"{label} estimate")
-        ax[1].plot(r.t, r.trolley_velocity, label=label)
-        ax[2].plot(r.t, r.trolley_angle, label=f"{label} trolley")
-        ax[2].plot(r.t, r.gantry_angle, "--", label=f"{label} gantry")
-        ax[3].plot(r.t, r.trolley_force / 1e3, label=f"{label} trolley")
-        ax[3].plot(r.t, r.gantry_force / 1e3, "--", label=f"{label} gantry")
-        ax[4].plot(r.t, r.rope_length, label=label)
-    ax[2].axhspan(-SWAY_BAND_RAD, SWAY_BAND_RAD, color="green", alpha=0.15, label="0.01 rad band")
-    for a, ylabel in zip(
-        ax,
-        (
-            "position [m]",
-            "trolley speed [m/s]",
-            "sway angle [rad]",
-            "drive force [kN]",
-            "rope length [m]",
-            "load x - its final value [m]",
-        ),
-        strict=True,
-    ):
+    gantry = any(_moved(r.gantry_position, r.gantry_angle, r.gantry_force) for _, r in runs)
+    fig, ax = plt.subplots(len(PANELS), 1, figsize=(12, 15), sharex=True)
+    for i, (label, r) in enumerate(runs):
+        _draw_run(ax, label, f"C{i}", r, gantry)
+    ax[2].axhspan(-SWAY_BAND_RAD, SWAY_BAND_RAD, color="0.6", alpha=0.25, label="0.01 rad band")
+    for k, (name, start, end) in enumerate(phases or []):
+        for a in ax:
+            span = a.axvspan(start, end, color="0.88" if k % 2 else "0.95", zorder=0, lw=0)
+            span.set_gid(f"phase:{name}")
+        top = blended_transform_factory(ax[0].transData, ax[0].transAxes)
+        ax[0].text((start + end) / 2, 1.02, name, transform=top, ha="center", fontsize=8)
+    for a, ylabel in zip(ax, PANELS, strict=True):
         a.set_ylabel(ylabel)
         a.grid(True, alpha=0.3)
-        a.legend(loc="upper right", fontsize=8)
+        a.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, borderaxespad=0.0)
     ax[-1].set_xlabel("time [s]")
     fig.suptitle(" vs ".join(label for label, _ in runs))
     fig.tight_layout()
+    return fig
+
+
+def plot(
+    runs: list[tuple[str, RunArrays]],
+    out_png: Path,
+    phases: list[tuple[str, float, float]] | None = None,
+) -> Path:
+    import matplotlib.pyplot as plt
+
+    fig = figure(runs, phases)
     out_png.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out_png, dpi=90)
+    fig.savefig(out_png, dpi=90, bbox_inches="tight")  # the legends right of the panels
     plt.close(fig)
     return out_png
 
@@ -141,11 +184,14 @@ def report(bags: list[Path], out: Path) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     metrics = {}
     runs = []
+    phases = None  # the first bag's scenario names the phases shaded in the plot
     for bag in bags:
-        run, _ = run_from_bag(bag)
+        run, meta = run_from_bag(bag)
         label = Path(bag).name
         metrics[label] = bag_metrics(bag)
         runs.append((label, run))
+        if phases is None and meta["scenario"] is not None:
+            phases = meta["scenario"].phases()
     (out / "metrics.json").write_text(to_json(metrics))
-    plot(runs, out / "report.png")
+    plot(runs, out / "report.png", phases)
     return metrics
