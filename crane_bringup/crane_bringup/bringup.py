@@ -148,10 +148,10 @@ def run_graph(
     """
     import rclpy
     from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
     from crane_bringup.player import ScenarioPlayer
+    from crane_common.ros import make_executor
 
     run_params = graph.write_run_params(work / f"{scenario.name}.params.yaml", scenario, lockstep)
     files = [paths.default_params_file(), *([user_params] if user_params else []), run_params]
@@ -165,7 +165,9 @@ def run_graph(
     context = Context()
     rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
     player = None
-    executor = SingleThreadedExecutor(context=context)
+    # The events executor, as the nodes use: the player is in the lockstep ring (paper-001:
+    # 2.34-2.43x real time against 1.97-2.11x with rclpy's SingleThreadedExecutor, side by side)
+    executor = make_executor("events", context=context)
     try:
         if record is not None:
             scenario_file = work / f"{scenario.name}.scenario.yaml"

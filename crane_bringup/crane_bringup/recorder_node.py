@@ -2,7 +2,7 @@
 
     crane-record DIR [--namespace /crane] [--flush-interval 1.0] [--ros-args ...]
 
-Subscribes to every crane topic (DESIGN section 4) with the QoS its publisher uses, takes the
+Subscribes to every crane topic (docs/design.md §4) with the QoS its publisher uses, takes the
 serialized messages as they come (no deserialize/serialize round trip) and writes them with
 their header stamps as log times. Every ``--flush-interval`` wall seconds the pending chunk is
 written out, so a SIGKILL loses at most that much; SIGINT or SIGTERM closes the bag properly
@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
@@ -28,6 +28,7 @@ from crane_bringup.bag import BagWriter, crane_topics
 from crane_common.ros import (
     COMMAND_QOS,
     CONTROL_QOS,
+    make_executor,
     signals_deferred,
     spin_until_stopped,
     stop_on_signals,
@@ -136,7 +137,7 @@ class Recorder(Node):
         self.bag.write_raw(topic, msgtype, log_ns, bytes(cdr))
 
 
-def _drain(executor: SingleThreadedExecutor, node: Recorder) -> None:
+def _drain(executor: Executor, node: Recorder) -> None:
     """Write what is already queued when told to stop (a recorder behind its publishers
     would otherwise drop the tail of a run), until nothing has come for DRAIN_QUIET_S."""
     start = quiet_since = time.monotonic()
@@ -170,7 +171,10 @@ def main(argv: list[str] | None = None) -> int:
     node = None
     try:
         node = Recorder(args.out, args.namespace, args.flush_interval, args.scenario)
-        executor = SingleThreadedExecutor()
+        # The events executor, as the nodes use: with rclpy's SingleThreadedExecutor the
+        # recorder's per-message overhead took a core's share from the lockstep ring
+        # (paper-001 recorded: 1.16-1.38x real time against 1.53-1.57x, side by side).
+        executor = make_executor("events")
         executor.add_node(node)
         spin_until_stopped(executor, stop)
         _drain(executor, node)
