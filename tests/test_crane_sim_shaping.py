@@ -3,7 +3,7 @@
 
 The "stiff speed loop" is modelled here as a high-gain P loop on velocity with the shaped
 acceleration as feed-forward, F = (M+m) a_ref + K (v_ref - v), K = 20 (M+m) 1/s, so the
-trolley follows the shaped velocity and the sway frequency is sqrt(g/L) (DESIGN section 3).
+trolley follows the shaped velocity and the sway frequency is sqrt(g/L) (docs/design.md §3).
 A joystick demand in [-1, 1] is a fraction of v_max = 2 m/s; the filter's rate limit is
 a_max / v_max = 0.15 1/s (paper 000 Table 1: a_max = 0.3 m/s^2).
 """

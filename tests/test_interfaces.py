@@ -48,7 +48,7 @@ def test_every_message_starts_with_a_header():
 
 
 def test_contract_fields_exist():
-    """The field names of DESIGN section 4, which users' tools depend on."""
+    """The field names of docs/design.md §4, which users' tools depend on."""
     expected = {
         "JoystickCommand": {"trolley", "gantry", "hoist", "enable"},
         "TrolleyState": {

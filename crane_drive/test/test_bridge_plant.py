@@ -2,7 +2,7 @@
 
 Each control step k: the plant's output at t_k goes to the bridge, the references stamped
 t_k go to the bridge, the bridge answers with the force stamped t_k, the plant integrates
-to t_k+1 with that force held (the graph's lockstep, DESIGN section 2).
+to t_k+1 with that force held (the graph's lockstep, docs/design.md §2).
 
 F_max for speed mode is 60 kN on the trolley: the feed-forward alone needs
 (M + m) a_max = 55 t * 0.3 m/s^2 = 16.5 kN, and the loop needs headroom to correct errors

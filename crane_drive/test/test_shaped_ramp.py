@@ -32,7 +32,7 @@ def test_zv_closed_form() -> None:
 
 
 def test_frequencies_match_design_brief() -> None:
-    # DESIGN section 3: 0.990 rad/s under a stiff speed loop, 1.469 rad/s force driven
+    # docs/design.md §3: 0.990 rad/s under a stiff speed loop, 1.469 rad/s force driven
     assert sway_frequency_speed_mode(G, 10.0) == pytest.approx(0.990, abs=1e-3)
     assert sway_frequency_force_mode(G, 10.0, 25_000.0, 30_000.0) == pytest.approx(1.469, abs=1e-3)
 

@@ -1,6 +1,6 @@
 r"""Design frequency by drive mode, frequency bands from parameter uncertainty, shaper selector.
 
-Design frequency (DESIGN section 3, linearized trolley-pendulum, paper 000 Eqs. 13-14):
+Design frequency (docs/design.md §3, linearized trolley-pendulum, paper 000 Eqs. 13-14):
 
 * ``"force"``: the drive applies a force to a free trolley; the load pulls the trolley
   back, and the sway frequency is :math:`\omega = \sqrt{(M+m)\,g / (M L)}`

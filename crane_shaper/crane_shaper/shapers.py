@@ -37,7 +37,7 @@ For ZV, ZVD and ZVDD this *is* the closed form, e.g. ZVD
 .. math:: A = [1, 2K, K^2]/(1+K)^2, \quad t = [0, T_d/2, T_d], \quad
           K = \exp(-\zeta\pi/\sqrt{1-\zeta^2})
 
-(DESIGN section 3: the amplitudes printed in paper 000, Eqs. 32-33, do not sum to one).
+(docs/design.md §3: the amplitudes printed in paper 000, Eqs. 32-33, do not sum to one).
 
 Shapers
 -------

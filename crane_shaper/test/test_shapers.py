@@ -81,7 +81,7 @@ def test_zv_zvd_zvdd_closed_forms(zeta):
     a, t = make_shaper("zv", OMEGA, zeta)
     assert_allclose(a, [1.0 / (1.0 + k), k / (1.0 + k)], rtol=1e-12)
     assert_allclose(t, [0.0, half], rtol=1e-12)
-    a, t = make_shaper("zvd", OMEGA, zeta)  # DESIGN: [1, 2K, K^2]/(1+K)^2
+    a, t = make_shaper("zvd", OMEGA, zeta)  # docs/design.md §3: [1, 2K, K^2]/(1+K)^2
     assert_allclose(a, np.array([1.0, 2.0 * k, k * k]) / (1.0 + k) ** 2, rtol=1e-12)
     assert_allclose(t, [0.0, half, 2.0 * half], rtol=1e-12)
     a, t = make_shaper("zvdd", OMEGA, zeta)  # paper 000 Eqs. 35-39
@@ -91,7 +91,7 @@ def test_zv_zvd_zvdd_closed_forms(zeta):
 
 
 def test_paper_timing_for_both_drive_modes():
-    # DESIGN section 3: speed loop sqrt(g/l) -> half period 3.172 s, force drive 2.139 s.
+    # docs/design.md §3: speed loop sqrt(g/l) -> half period 3.172 s, force drive 2.139 s.
     assert make_shaper("zv", math.sqrt(9.81 / 10.0))[1][1] == pytest.approx(3.172, abs=1e-3)
     omega_force = math.sqrt((25e3 + 30e3) * 9.81 / (25e3 * 10.0))
     assert make_shaper("zv", omega_force)[1][1] == pytest.approx(2.139, abs=1e-3)

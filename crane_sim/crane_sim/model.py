@@ -3,7 +3,7 @@
 Public surface (the contract other packages code against):
 
 * :class:`CraneParams` - frozen, validated parameters (defaults: paper 000, Table 1);
-* :class:`PlantOutput` - the contract quantities, SI, sign conventions of DESIGN section 4;
+* :class:`PlantOutput` - the contract quantities, SI, sign conventions of docs/design.md §4;
 * :class:`CranePlant` - fixed-step RK4 integration at ``params.dt`` with zero-order-hold
   inputs, independent of the caller's publish/control rate;
 * :func:`natural_frequency`, :func:`damping_ratio` - the linearized sway mode;
@@ -42,7 +42,7 @@ __all__ = [
 
 @dataclass(frozen=True)
 class PlantOutput:
-    """Contract quantities of the plant at one instant (SI; DESIGN section 4 signs).
+    """Contract quantities of the plant at one instant (SI; docs/design.md §4 signs).
 
     Angles are rope angles from the vertical: ``trolley_angle`` in the x-z plane, + when the
     load is at +x of the suspension point (Theta of paper 000); ``gantry_angle`` in the y-z

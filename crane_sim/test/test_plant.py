@@ -41,7 +41,7 @@ def _zero_crossing_period(plant: CranePlant, t_end: float, dt: float, attr: str)
 
 
 def test_natural_frequency_matches_design_figures():
-    """DESIGN section 3: 1.469 rad/s force-driven, 0.990 rad/s held (Table 1, l = 10 m)."""
+    """docs/design.md §3: 1.469 rad/s force-driven, 0.990 rad/s held (Table 1, l = 10 m)."""
     assert natural_frequency(P0, 10.0, trolley_held=False) == pytest.approx(1.469, abs=5e-4)
     assert natural_frequency(P0, 10.0, trolley_held=True) == pytest.approx(0.990, abs=5e-4)
     assert math.pi / natural_frequency(P0, 10.0, False) == pytest.approx(2.139, abs=1e-3)

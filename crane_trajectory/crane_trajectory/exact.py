@@ -1,6 +1,6 @@
 r"""Nonlinear inverse dynamics of the crane load and exact integration of the plan.
 
-Geometry (the crane_sim plant, DESIGN section 4): suspension point :math:`s = (x, y, 0)`,
+Geometry (the crane_sim plant, docs/design.md §4): suspension point :math:`s = (x, y, 0)`,
 rope direction :math:`u = (\cos\beta\sin\alpha, \sin\beta, -\cos\beta\cos\alpha)`, load
 :math:`r = s + \ell u`, z up. :math:`\alpha` is the contract trolley angle (+ load at +x);
 :math:`\beta` the Cardan elevation out of the x-z plane (equal to the contract gantry angle

@@ -4,7 +4,7 @@ Notation follows paper 001: :math:`m_1` is the mass that carries the suspension 
 trolley for the x axis; gantry plus trolley for the y axis), :math:`m_2` the load,
 :math:`M = m_1 + m_2`, :math:`L` the rope. :math:`\varphi` ("alpha" in the paper) is the
 *lag* angle: positive when the suspension point is ahead (+x) of the load, so a positive
-speed change has :math:`\varphi \ge 0`. The contract angle of DESIGN section 4 (+ when the
+speed change has :math:`\varphi \ge 0`. The contract angle of docs/design.md §4 (+ when the
 load is at +x of the suspension point) is :math:`-\varphi`.
 
 Model and force (paper Eqs. (1), (11), corrected)

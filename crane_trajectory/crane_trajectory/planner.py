@@ -12,7 +12,7 @@ never raises from inside (a malformed :class:`MoveInput` raises ``ValueError`` w
 built). :class:`OnlineTrajectory` runs the same plan cycle by cycle (``update()`` each control
 period) and re-plans on a new target or a stop.
 
-What a sample holds (:class:`Sample`, contract signs of DESIGN section 4): per axis the
+What a sample holds (:class:`Sample`, contract signs of docs/design.md §4): per axis the
 suspension point's position, velocity, acceleration and jerk, the predicted sway angle and
 rate, and the drive force of the nominal plant (the force the drive will see; friction and
 wind are not in it); the rope length, rate and acceleration. A speed-controlled drive takes
