@@ -30,6 +30,7 @@ def test_nothing_points_outside_the_repository_for_its_design():
     outside = [
         str(p.relative_to(ROOT))
         for p in SOURCES
-        if "../shared" in p.read_text(errors="replace") and p != Path(__file__).resolve()
+        if re.search(r"\bshared/(DESIGN|seeds)", p.read_text(errors="replace"))
+        and p != Path(__file__).resolve()
     ]
     assert outside == []

@@ -1,6 +1,6 @@
 """Crane plant parameters: a frozen dataclass validated at the door.
 
-The defaults are Table 1 of Raubar and Vrancic (2012) (paper 000 in ``shared/seeds``):
+The defaults are Table 1 of Raubar and Vrancic (2012) (paper 000, docs/design.md §1):
 trolley M = 25 t, payload m = 30 t, rope l = 10 m, travel -17 m .. 37 m, g = 9.81 m/s^2.
 Every optional effect (damping, friction, wind, sensor noise and latency, end stops,
 rope-length limits) is off by default.

@@ -1,6 +1,6 @@
 """Sway-angle laws and their corrected design equations, against paper 001's own relations.
 
-Paper 001 (shared/seeds/001_*): Eq. (17) is the integrated jerk-limited angle, Eq. (18) its
+Paper 001 (docs/design.md §1): Eq. (17) is the integrated jerk-limited angle, Eq. (18) its
 boundary values, Eq. (19) the force at constant rope, Eq. (20) the design conditions. The
 tests rebuild (17) and (19) here from the printed formulas and check the designs against
 them, so a slip in the design code cannot hide behind itself.
