@@ -24,6 +24,9 @@ ROSDEP = {
     "scipy": "python3-scipy",
     "yaml": "python3-yaml",
     "matplotlib": "python3-matplotlib",
+    "pandas": "python3-pandas",
+    "distributed": "python3-distributed",
+    "tqdm": "python3-tqdm",
 }
 # none exempt: a package declares exactly the packages its modules import
 VIA_INTERFACES: set[str] = set()

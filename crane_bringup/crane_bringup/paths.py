@@ -38,3 +38,19 @@ def scenario_path(name_or_path: str) -> Path:
             f"no scenario named {name_or_path!r}; installed: {', '.join(names)}"
         )
     return installed
+
+
+def campaign_path(name_or_path: str) -> Path:
+    """A crane-sweep campaign by installed name (``shaper-rope-error``) or by file path."""
+    candidate = Path(name_or_path)
+    if candidate.suffix in (".yaml", ".yml") or candidate.exists():
+        if not candidate.is_file():
+            raise FileNotFoundError(f"campaign file {candidate} does not exist")
+        return candidate
+    installed = share_dir() / "campaigns" / f"{name_or_path}.yaml"
+    if not installed.is_file():
+        names = sorted(p.stem for p in (share_dir() / "campaigns").glob("*.yaml"))
+        raise FileNotFoundError(
+            f"no campaign named {name_or_path!r}; installed: {', '.join(names)}"
+        )
+    return installed
