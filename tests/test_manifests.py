@@ -55,3 +55,30 @@ def test_package_xml_matches_the_imports(package):
     assert needed - declared == set(), f"{package}: imported but not declared"
     unused = declared - needed - VIA_INTERFACES
     assert unused == set(), f"{package}: declared but never imported"
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_console_scripts_are_where_ros2_run_looks(package):
+    """``ros2 run PKG EXE`` and ``ros2 pkg executables`` look in <prefix>/lib/PKG."""
+    import os
+    import tomllib
+
+    from ament_index_python.packages import get_package_prefix
+
+    os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)
+    scripts = tomllib.loads((ROOT / package / "pyproject.toml").read_text())["project"].get(
+        "scripts", {}
+    )
+    lib = Path(get_package_prefix(package)) / "lib" / package
+    for script in scripts:
+        assert os.access(lib / script, os.X_OK), f"{lib / script} is not an executable"
+
+
+def test_a_choice_parameter_names_its_choices_as_a_constraint():
+    """``ros2 param describe`` prints additional_constraints under "Constraints:"."""
+    from crane_common.params import ParamSpec
+    from crane_common.ros import descriptor
+
+    choice = descriptor(ParamSpec("shaper.kind", "zv", "the shaper", choices=("zv", "zvd")))
+    assert choice.additional_constraints == "one of: zv, zvd"
+    assert descriptor(ParamSpec("x", 1.0, "a number", "m", 0.0, 2.0)).additional_constraints == ""

@@ -6,7 +6,10 @@ What colcon's ``--symlink-install`` does for an ament_python package, for a venv
   ``ament_index_python.get_package_share_directory`` looks for,
 - ``<prefix>/share/<pkg>/package.xml``, and every data folder the package lists in
   ``[tool.crane.share]`` of its pyproject.toml, as symlinks into the source tree, so an
-  edited scenario or params file is live without reinstalling.
+  edited scenario or params file is live without reinstalling,
+- ``<prefix>/lib/<pkg>/<script>`` for each console script of ``[project.scripts]``, a
+  symlink to ``<prefix>/bin/<script>``: where ``ros2 run <pkg> <script>`` and ``ros2 pkg
+  executables`` look (ament_python installs them there).
 
 Idempotent. Usage: ``python tools/ament_symlink_install.py PKG_DIR [PKG_DIR ...]`` with the
 venv's python (the prefix is ``sys.prefix``).
@@ -42,6 +45,11 @@ def install(pkg_dir: Path, prefix: Path) -> None:
         if not source.is_dir():
             raise SystemExit(f"ament_symlink_install: {name}: share folder {source} is missing")
         _link(source, share / name / folder)
+    for script in pyproject.get("project", {}).get("scripts", {}):
+        executable = prefix / "bin" / script
+        if not executable.is_file():
+            raise SystemExit(f"ament_symlink_install: {name}: {executable} is not installed")
+        _link(executable, prefix / "lib" / name / script)
 
 
 def main(argv: list[str]) -> int:

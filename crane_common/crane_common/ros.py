@@ -78,7 +78,10 @@ def descriptor(spec: ParamSpec) -> ParameterDescriptor:
     unit = f" [{spec.unit}]" if spec.unit else ""
     choices = f" One of: {', '.join(spec.choices)}." if spec.choices else ""
     desc = ParameterDescriptor(
-        description=f"{spec.description}{unit}.{choices}", read_only=spec.read_only
+        description=f"{spec.description}{unit}.{choices}",
+        read_only=spec.read_only,
+        # where `ros2 param describe` prints "Constraints:" (ranges have their own fields)
+        additional_constraints=f"one of: {', '.join(spec.choices)}" if spec.choices else "",
     )
     if isinstance(spec.default, float) and (spec.min is not None or spec.max is not None):
         desc.floating_point_range = [
