@@ -14,6 +14,7 @@
   <exec_depend>python3-pandas</exec_depend>
   <exec_depend>python3-distributed</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>python3-foxglove-sdk-pip</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>crane_common</exec_depend>
   <exec_depend>ament_index_python</exec_depend>

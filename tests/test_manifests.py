@@ -27,6 +27,7 @@ ROSDEP = {
     "pandas": "python3-pandas",
     "distributed": "python3-distributed",
     "tqdm": "python3-tqdm",
+    "foxglove": "python3-foxglove-sdk-pip",
 }
 # none exempt: a package declares exactly the packages its modules import
 VIA_INTERFACES: set[str] = set()

@@ -2,7 +2,7 @@
 
     crane-bringup [SCENARIO] [--params FILE] [--record DIR] [--duration S] [--shaper KIND]
                   [--real-time | --lockstep | --interactive] [--namespace NS] [--no-compare]
-                  [--json FILE]
+                  [--json FILE] [--foxglove [PORT]]
 
 Starts plant, shaper, trajectory and drive bridge each as its own process in the namespace
 (default ``/crane``) with parameters from the installed defaults, ``--params`` and the
@@ -56,6 +56,7 @@ from crane_bringup.scenario import (
 from crane_bringup.supervisor import Supervisor
 
 CONNECT_TIMEOUT_S = 30.0
+FOXGLOVE_PORT = 8765  # crane-foxglove's default, the Foxglove app's default too
 INTERACTIVE_MAX_S = 3600.0  # an interactive session without --duration ends after this [s]
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -80,6 +81,8 @@ class RunOutcome:
 # on a lost drive bridge. A dead plant is the crane itself gone; a dead recorder is a lost
 # recording, and the run stops there.
 CAN_STOP_WITHOUT = {"shaper", "trajectory", "drive"}
+# Processes that only watch (the Foxglove bridge): their death is reported, nothing stops.
+VIEWERS = {"foxglove"}
 FAULT_STOP_WALL_S = 120.0
 
 
@@ -140,6 +143,7 @@ def run_graph(
     work: Path,
     stop_flag: threading.Event,
     interactive: bool = False,
+    foxglove_port: int | None = None,
 ) -> RunOutcome:
     """Run one scenario on a freshly started graph; always stops every process it started.
 
@@ -183,6 +187,17 @@ def run_graph(
                     str(scenario_file),
                 ],
             )
+        if foxglove_port is not None:
+            sup.start(
+                "foxglove",
+                [
+                    str(bin_dir / "crane-foxglove"),
+                    "--namespace",
+                    namespace,
+                    "--port",
+                    str(foxglove_port),
+                ],
+            )
         for node in nodes:
             sup.start(node.name, [str(bin_dir / node.executable), *ros_args], env)
         player = ScenarioPlayer(
@@ -203,6 +218,14 @@ def run_graph(
                 if stop_flag.is_set():
                     raise Interrupted
                 died = [(n, c) for n, c in sup.dead() if n not in dead_seen]
+                for name, code in [d for d in died if d[0] in VIEWERS]:
+                    dead_seen[name] = code  # a viewer gone is said, and the run goes on
+                    print(
+                        f"crane-bringup: {name} died (exit code {code}); the run goes on; its "
+                        f"last log lines:\n{sup.last_lines(name)}",
+                        file=sys.stderr,
+                    )
+                died = [d for d in died if d[0] not in VIEWERS]
                 if died:
                     name, code = died[0]
                     dead_seen[name] = code
@@ -263,7 +286,7 @@ def run_graph(
         )
     finally:
         # Nodes first, the recorder last so that it has every message the nodes sent.
-        sup.stop([n.name for n in nodes if n.name in sup.children])
+        sup.stop([n for n in (*(n.name for n in nodes), *VIEWERS) if n in sup.children])
         if "recorder" in sup.children:
             sup.stop(["recorder"])
         if player is not None:
@@ -340,6 +363,15 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     p.add_argument(
         "--keep-logs", type=Path, metavar="DIR", help="keep the node logs in this directory"
     )
+    p.add_argument(
+        "--foxglove",
+        type=int,
+        nargs="?",
+        const=FOXGLOVE_PORT,
+        metavar="PORT",
+        help="also serve the crane's topics to the Foxglove app (crane-foxglove, read-only, "
+        f"127.0.0.1; default port {FOXGLOVE_PORT})",
+    )
     return p.parse_args(argv)
 
 
@@ -404,6 +436,7 @@ def main(argv: list[str] | None = None) -> int:
                 work=work,
                 stop_flag=stop_flag,
                 interactive=args.interactive,
+                foxglove_port=args.foxglove,
             )
             wall = time.monotonic() - started
             if outcome.exit_code != EXIT_OK:
