@@ -8,6 +8,7 @@ import pytest
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import HistoryPolicy, QoSProfile
 from rosgraph_msgs.msg import Clock
 
 from crane_common.ros import CONTROL_QOS
@@ -16,6 +17,17 @@ from crane_interfaces.msg import DriveForce, SwayAngle, TrolleyState
 from crane_sim.plant_node import PlantNode
 
 pytestmark = pytest.mark.integration
+
+
+# The driver's readers keep every state: once its drive goes silent the plant free-runs at
+# several hundred steps a second, and a depth-100 reader on a loaded machine dropped some,
+# which shifted every later index of ``states`` (the silent-drive test then read the
+# wrong step's speed).
+_KEEP_ALL = QoSProfile(
+    history=HistoryPolicy.KEEP_ALL,
+    reliability=CONTROL_QOS.reliability,
+    durability=CONTROL_QOS.durability,
+)
 
 
 class Driver(Node):
@@ -27,8 +39,8 @@ class Driver(Node):
         self.sways: list[SwayAngle] = []
         self.force_of_step = force_of_step or (lambda k: 20_000.0 if k < 100 else 0.0)
         self.pub = self.create_publisher(DriveForce, "drive_force", CONTROL_QOS)
-        self.create_subscription(TrolleyState, "trolley_state", self._on_state, CONTROL_QOS)
-        self.create_subscription(SwayAngle, "sway_angle", self.sways.append, CONTROL_QOS)
+        self.create_subscription(TrolleyState, "trolley_state", self._on_state, _KEEP_ALL)
+        self.create_subscription(SwayAngle, "sway_angle", self.sways.append, _KEEP_ALL)
         self.clocks: list[int] = []
         self.create_subscription(
             Clock, "/clock", lambda m: self.clocks.append(stamp_ns(m.clock)), CONTROL_QOS
