@@ -177,7 +177,7 @@ def test_koper_demo_runs_in_lockstep_with_its_baseline(tmp_path):
         "crane-bringup",
         "koper-demo",
         "--duration",
-        "20",
+        "13",  # inside the first phase (hoist-from-ship, 0-14 s): what the test reads
         "--record",
         str(tmp_path / "koper"),
         "--json",
@@ -228,14 +228,21 @@ def _watch_states(ros_context, name: str, on_state):
 
 
 @pytest.mark.parametrize(
-    ("victim", "duration"),
+    ("victim", "duration", "record"),
     # the drive is killed once, with --duration 12: the same quick stop as with the full
     # scenario, and the scenario's end lands before the crane is at rest (pause_at lifted);
-    # a second full-length drive case cost 40 s of the suite's 10 min for nothing more
-    [("plant", None), ("shaper", None), ("trajectory", None), ("drive", "12")],
+    # a second full-length drive case cost 40 s of the suite's 10 min for nothing more.
+    # The bag after a kill is checked with the plant and the drive killed; recording the
+    # other two (whose stops run longest) only slowed them by a quarter.
+    [
+        ("plant", None, True),
+        ("shaper", None, False),
+        ("trajectory", None, False),
+        ("drive", "12", True),
+    ],
 )
 def test_a_node_killed_mid_move_is_named_and_the_crane_stops(
-    tmp_path, victim, duration, ros_context, spin_until
+    tmp_path, victim, duration, record, ros_context, spin_until
 ):
     """paper-001's 40 m move, each node SIGKILLed at cruise (2 m/s); see README Reliability.
 
@@ -246,9 +253,8 @@ def test_a_node_killed_mid_move_is_named_and_the_crane_stops(
 
     bag, summary = tmp_path / "bag", tmp_path / "summary.json"
     extra = ("--duration", duration) if duration else ()
-    proc, pids = _start_bringup(
-        tmp_path, "--record", str(bag), "--json", str(summary), *extra, scenario="paper-001"
-    )
+    extra += ("--record", str(bag)) if record else ()
+    proc, pids = _start_bringup(tmp_path, "--json", str(summary), *extra, scenario="paper-001")
     speed = [0.0]
     node, executor = _watch_states(
         ros_context, "kill_watch", lambda m: speed.__setitem__(0, m.trolley_velocity)
@@ -266,9 +272,10 @@ def test_a_node_killed_mid_move_is_named_and_the_crane_stops(
     assert f"{victim} died" in err
     for name, pid in pids.items():  # nothing left behind
         assert not pid_alive(pid), name
-    info = _run("crane-bag", "info", str(bag), "--json")
-    assert info.returncode == 0, info.stderr
-    assert json.loads(info.stdout)["topics"]["/crane/trolley_state"]["count"] > 100
+    if record:
+        info = _run("crane-bag", "info", str(bag), "--json")
+        assert info.returncode == 0, info.stderr
+        assert json.loads(info.stdout)["topics"]["/crane/trolley_state"]["count"] > 100
     if victim == "plant":  # the crane itself is gone: nothing to stop, the run ends there
         assert "fault stop" not in err
         return
