@@ -403,7 +403,13 @@ def _run_on_dask(base, todo, out, status, workers, scheduler, progress) -> None:
         client = Client(cluster)
     client.run(_warm_up)  # every worker imports the cores before the clock of any case
     status.startup_s = time.perf_counter() - started
-    bar = tqdm(total=status.planned, initial=status.already_done, unit="case", disable=not progress)
+    bar = tqdm(
+        total=status.planned,
+        initial=status.already_done,
+        unit="case",
+        disable=not progress,
+        mininterval=1.0,  # a redraw a second at most (into a log file too)
+    )
     try:
         futures = [
             client.submit(run_one, base, case, revision, key=f"case-{case.case_id}", retries=2)
