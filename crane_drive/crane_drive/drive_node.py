@@ -68,9 +68,17 @@ def to_state(msg: TrolleyState) -> DriveState:
     )
 
 
+# The reference topics and the one stage that may publish each (node names in the namespace).
+REFERENCE_WRITERS = {
+    "shaper/velocity_reference": "shaper",
+    "trajectory/velocity_reference": "trajectory",
+}
+
+
 class DriveNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("drive", namespace="crane", **kwargs)
+        self._foreign_seen: dict[str, list[str]] = {}
         self.bridge: DriveBridge | None = None
         self.last_command = None
         self.cancel_requests = 0
@@ -149,8 +157,32 @@ class DriveNode(Node):
         else:
             self.get_logger().warn("move aborted but no move_to action server to cancel it")
 
+    def foreign_publishers(self) -> dict[str, list[str]]:
+        """Per reference topic, the nodes publishing on it other than the stage it belongs to.
+
+        Named on /diagnostics and in the log, not refused: this rclpy's MessageInfo carries no
+        publisher identity, so a message cannot be told from the stage's own (docs/design.md
+        §5). The graph says that a foreign writer exists, and which node it is.
+        """
+        ns = self.get_namespace().rstrip("/")
+        foreign = {}
+        for topic, stage in REFERENCE_WRITERS.items():
+            names = sorted(
+                f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+                for i in self.get_publishers_info_by_topic(self.resolve_topic_name(topic))
+            )
+            others = [n for n in names if n != f"{ns}/{stage}"]
+            if others:
+                foreign[topic] = others
+        if foreign and foreign != self._foreign_seen:
+            self.get_logger().warn(f"foreign publishers on the reference topics: {foreign}")
+        self._foreign_seen = foreign
+        return foreign
+
     def _report(self):
+        foreign = self.foreign_publishers()
         values: dict[str, Any] = dict(self.bridge.counters.as_dict())
+        values["foreign_publishers"] = "; ".join(f"{t}: {', '.join(n)}" for t, n in foreign.items())
         values.update(self.bridge.sway_counters())
         values["sway_control_mode"] = self.bridge.params.sway_mode.value
         values["cancel_requests"] = self.cancel_requests
@@ -161,9 +193,13 @@ class DriveNode(Node):
             return 1, "waiting for state feedback", values
         values["status"] = cmd.status.value
         values["source"] = cmd.source.value if cmd.source else ""
-        if lost and not cmd.level:  # the bridge's levels are ints, 0 is OK
-            return WARN, f"{cmd.message}; {lost}", values
-        return cmd.level, cmd.message, values
+        level, message = cmd.level, cmd.message
+        if lost and not level:  # the bridge's levels are ints, 0 is OK
+            level, message = WARN, f"{message}; {lost}"
+        if foreign:  # said whatever else is said, at least as a warning
+            level = level or WARN
+            message = f"{message}; foreign publishers: {values['foreign_publishers']}"
+        return level, message, values
 
 
 def main(args: list[str] | None = None) -> None:

@@ -126,3 +126,41 @@ def test_invalid_parameters_are_refused_with_a_reason(rig):
     ok = r.drive.set_parameters([Parameter("command_timeout", value=0.5)])
     assert ok[0].successful
     assert r.drive.bridge.params.arbiter.command_timeout_s == pytest.approx(0.5)
+
+
+def test_a_foreign_publisher_on_a_reference_topic_is_named_on_diagnostics(rig, ros_context):
+    """The rig publishes both references as node /crane/rig, not as the stages: foreign.
+    A node named like the stage is not."""
+    from crane_common.ros import WARN
+
+    r = rig()
+    stage = Node("shaper", namespace="crane", context=ros_context)
+    try:
+        stage.create_publisher(VelocityReference, "shaper/velocity_reference", CONTROL_QOS)
+        r.executor.add_node(stage)
+        assert r.spin_until(
+            r.executor,
+            lambda: (
+                len(r.drive.get_publishers_info_by_topic("/crane/shaper/velocity_reference")) == 2
+            ),
+            5.0,
+        )
+        assert r.drive.foreign_publishers() == {
+            "shaper/velocity_reference": ["/crane/rig"],
+            "trajectory/velocity_reference": ["/crane/rig"],
+        }
+        for k in range(3):  # a command, so that the report is past "waiting for state"
+            r.state(k)
+            r.sway(k)
+            r.ref("shaper", k)
+            r.ref("trajectory", k)
+        assert r.spin_until(r.executor, lambda: r.drive.last_command is not None, 5.0)
+        level, message, values = r.drive._report()
+        assert (level if isinstance(level, int) else level[0]) >= WARN[0]
+        assert "foreign publishers: shaper/velocity_reference: /crane/rig" in message
+        assert values["foreign_publishers"] == (
+            "shaper/velocity_reference: /crane/rig; trajectory/velocity_reference: /crane/rig"
+        )
+    finally:
+        r.executor.remove_node(stage)
+        stage.destroy_node()
