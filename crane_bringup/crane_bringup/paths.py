@@ -24,33 +24,25 @@ def default_params_file() -> Path:
     return share_dir() / "params" / "crane.yaml"
 
 
-def scenario_path(name_or_path: str) -> Path:
-    """A scenario by installed name (``paper-000``) or by file path."""
+def _installed_yaml(folder: str, what: str, name_or_path: str) -> Path:
+    """A YAML file by path, or by its installed name in ``share/crane_bringup/<folder>``."""
     candidate = Path(name_or_path)
     if candidate.suffix in (".yaml", ".yml") or candidate.exists():
         if not candidate.is_file():
-            raise FileNotFoundError(f"scenario file {candidate} does not exist")
+            raise FileNotFoundError(f"{what} file {candidate} does not exist")
         return candidate
-    installed = share_dir() / "scenarios" / f"{name_or_path}.yaml"
+    installed = share_dir() / folder / f"{name_or_path}.yaml"
     if not installed.is_file():
-        names = sorted(p.stem for p in (share_dir() / "scenarios").glob("*.yaml"))
-        raise FileNotFoundError(
-            f"no scenario named {name_or_path!r}; installed: {', '.join(names)}"
-        )
+        names = sorted(p.stem for p in (share_dir() / folder).glob("*.yaml"))
+        raise FileNotFoundError(f"no {what} named {name_or_path!r}; installed: {', '.join(names)}")
     return installed
+
+
+def scenario_path(name_or_path: str) -> Path:
+    """A scenario by installed name (``paper-000``) or by file path."""
+    return _installed_yaml("scenarios", "scenario", name_or_path)
 
 
 def campaign_path(name_or_path: str) -> Path:
     """A crane-sweep campaign by installed name (``shaper-rope-error``) or by file path."""
-    candidate = Path(name_or_path)
-    if candidate.suffix in (".yaml", ".yml") or candidate.exists():
-        if not candidate.is_file():
-            raise FileNotFoundError(f"campaign file {candidate} does not exist")
-        return candidate
-    installed = share_dir() / "campaigns" / f"{name_or_path}.yaml"
-    if not installed.is_file():
-        names = sorted(p.stem for p in (share_dir() / "campaigns").glob("*.yaml"))
-        raise FileNotFoundError(
-            f"no campaign named {name_or_path!r}; installed: {', '.join(names)}"
-        )
-    return installed
+    return _installed_yaml("campaigns", "campaign", name_or_path)
