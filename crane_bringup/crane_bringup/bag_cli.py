@@ -63,7 +63,7 @@ def _play(args) -> int:
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from rosgraph_msgs.msg import Clock
 
-    from crane_bringup.recorder_node import _message_class
+    from crane_bringup.recorder_node import message_class
 
     if not args.rate > 0:
         raise BagError(f"--rate must be > 0, got {args.rate}")
@@ -95,7 +95,7 @@ def _play(args) -> int:
             if topic == "/clock" and args.clock:
                 continue  # generated from the log times instead
             if topic not in pubs:
-                pubs[topic] = node.create_publisher(_message_class(m.msgtype), topic, qos)
+                pubs[topic] = node.create_publisher(message_class(m.msgtype), topic, qos)
         clock_pub = node.create_publisher(Clock, "/clock", qos) if args.clock else None
         every = list(pubs.values()) + ([clock_pub] if clock_pub is not None else [])
         deadline = time.monotonic() + args.wait_timeout

@@ -19,16 +19,13 @@ from __future__ import annotations
 import argparse
 import sys
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
 from crane_bringup.bag import crane_topics, typestore
-from crane_bringup.recorder_node import stamp_of
-from crane_common.ros import make_executor, spin_until_stopped, stop_on_signals
+from crane_bringup.recorder_node import message_class, stamp_of
+from crane_common.ros import run
 
 DEFAULT_PORT = 8765
 _VIEW_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -59,7 +56,7 @@ class FoxgloveBridge(Node):
             self.channels[topic] = foxglove.Channel(topic, schema=schema, message_encoding="cdr")
             self.counts[topic] = 0
             self.create_subscription(
-                _message_class(msgtype),
+                message_class(msgtype),
                 topic,
                 lambda cdr, topic=topic, msgtype=msgtype: self._forward(topic, msgtype, cdr),
                 _VIEW_QOS,
@@ -70,17 +67,16 @@ class FoxgloveBridge(Node):
             f"{len(self.channels)} channels"
         )
 
+    def destroy_node(self) -> None:
+        self.server.stop()
+        super().destroy_node()
+
     def _forward(self, topic: str, msgtype: str, cdr: bytes) -> None:
         self.counts[topic] += 1
         if msgtype.endswith(_NO_LEADING_STAMP):
             self.channels[topic].log(bytes(cdr))
         else:
             self.channels[topic].log(bytes(cdr), log_time=stamp_of(cdr, msgtype))
-
-
-def _message_class(msgtype: str):
-    pkg, _, name = msgtype.split("/")
-    return getattr(__import__(f"{pkg}.msg", fromlist=[name]), name)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -95,21 +91,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     p.add_argument("--port", type=int, default=DEFAULT_PORT, help=f"port (default {DEFAULT_PORT})")
     args = p.parse_args(remove_ros_args(argv)[1:])
-    stop = stop_on_signals()
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-    node = None
-    try:
-        node = FoxgloveBridge(args.namespace, args.host, args.port)
-        executor = make_executor("events")
-        executor.add_node(node)
-        spin_until_stopped(executor, stop)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.server.stop()
-            node.destroy_node()
-        rclpy.try_shutdown()
+    run(lambda: FoxgloveBridge(args.namespace, args.host, args.port), argv, "events")
     return 0
 
 

@@ -71,7 +71,7 @@ _CONTROL = {
 }
 
 
-def _message_class(msgtype: str):
+def message_class(msgtype: str):
     pkg, _, name = msgtype.split("/")
     module = __import__(f"{pkg}.msg", fromlist=[name])
     return getattr(module, name)
@@ -110,7 +110,7 @@ class Recorder(Node):
                 else _OTHER_QOS
             )
             self.create_subscription(
-                _message_class(msgtype),
+                message_class(msgtype),
                 topic,
                 lambda cdr, topic=topic, msgtype=msgtype: self._on_message(topic, msgtype, cdr),
                 qos,
@@ -123,7 +123,7 @@ class Recorder(Node):
         if msgtype.endswith(("MarkerArray", "DiagnosticArray")):
             from rclpy.serialization import deserialize_message
 
-            msg = deserialize_message(cdr, _message_class(msgtype))
+            msg = deserialize_message(cdr, message_class(msgtype))
             stamp = (
                 msg.header.stamp
                 if hasattr(msg, "header")

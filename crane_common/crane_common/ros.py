@@ -218,6 +218,15 @@ class RecentIncrease:
         return self._changed_s is not None and now_s - self._changed_s < self.window_s
 
 
+def publisher_names(node: Node, topic: str) -> list[str]:
+    """The nodes publishing on ``topic`` (relative names resolved as the node resolves
+    them), as sorted ``/namespace/name`` strings, from the graph."""
+    return sorted(
+        f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+        for i in node.get_publishers_info_by_topic(node.resolve_topic_name(topic))
+    )
+
+
 def barrier_report(barrier: Any) -> tuple[dict[str, Any], str]:
     """A lockstep barrier's counters for /diagnostics, and a warning while an input is lost."""
     c = barrier.counters
@@ -295,18 +304,25 @@ def signals_deferred() -> Iterator[None]:
         signal.pthread_sigmask(signal.SIG_UNBLOCK, held)
 
 
-def run(node_factory: Callable[[], Node], args: list[str] | None = None) -> None:
+def run(
+    node_factory: Callable[[], Node], args: list[str] | None = None, executor_kind: str = ""
+) -> None:
     """The ``main()`` of every crane node: init, spin, clean shutdown on Ctrl-C or SIGTERM.
 
-    The executor is chosen by the node's ``executor`` parameter when it has one. Ctrl-C and
-    SIGTERM stop the spin within 0.1 s, after the step under way (:func:`stop_on_signals`).
+    The executor is chosen by the node's ``executor`` parameter when it has one, else by
+    ``executor_kind`` (:func:`make_executor`). Ctrl-C and SIGTERM stop the spin within
+    0.1 s, after the step under way (:func:`stop_on_signals`).
     """
     stop = stop_on_signals()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
         node = node_factory()
-        kind = node.get_parameter("executor").value if node.has_parameter("executor") else ""
+        kind = (
+            node.get_parameter("executor").value
+            if node.has_parameter("executor")
+            else executor_kind
+        )
         executor = make_executor(kind)
         executor.add_node(node)
         spin_until_stopped(executor, stop)

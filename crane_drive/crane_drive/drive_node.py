@@ -32,6 +32,7 @@ from crane_common.ros import (
     Diagnostics,
     ValidatedParameters,
     barrier_report,
+    publisher_names,
     run,
     wall_now,
     wall_timer,
@@ -167,11 +168,7 @@ class DriveNode(Node):
         ns = self.get_namespace().rstrip("/")
         foreign = {}
         for topic, stage in REFERENCE_WRITERS.items():
-            names = sorted(
-                f"{i.node_namespace.rstrip('/')}/{i.node_name}"
-                for i in self.get_publishers_info_by_topic(self.resolve_topic_name(topic))
-            )
-            others = [n for n in names if n != f"{ns}/{stage}"]
+            others = [n for n in publisher_names(self, topic) if n != f"{ns}/{stage}"]
             if others:
                 foreign[topic] = others
         if foreign and foreign != self._foreign_seen:

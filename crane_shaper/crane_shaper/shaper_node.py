@@ -31,6 +31,7 @@ from crane_common.ros import (
     RecentIncrease,
     ValidatedParameters,
     barrier_report,
+    publisher_names,
     run,
     wall_now,
     wall_timer,
@@ -115,11 +116,7 @@ class ShaperNode(Node):
         the crane as meant. This rclpy's MessageInfo names no publisher (and the events
         executor fails on message-info callbacks), so the graph is what tells them apart.
         """
-        topic = self.resolve_topic_name("joystick")
-        names = sorted(
-            f"{i.node_namespace.rstrip('/')}/{i.node_name}"
-            for i in self.get_publishers_info_by_topic(topic)
-        )
+        names = publisher_names(self, "joystick")
         if len(names) > 1 and names != self._operator_sources:
             self.get_logger().warn(
                 f"{len(names)} operator sources publish joystick: {', '.join(names)}; the "
