@@ -45,7 +45,6 @@ class FoxgloveBridge(Node):
         super().__init__("foxglove_bridge", namespace=namespace)
         import foxglove
 
-        self.server = foxglove.start_server(name="crane", host=host, port=port, capabilities=[])
         store = typestore()
         self.channels = {}
         self.counts: dict[str, int] = {}
@@ -62,6 +61,10 @@ class FoxgloveBridge(Node):
                 _VIEW_QOS,
                 raw=True,
             )
+        # The server only once every channel exists: a client that connected while they were
+        # being made was sent a channel, subscribed to it at once and was told "Unknown
+        # channel ID" (1 of 6 test runs), and then saw none of its messages.
+        self.server = foxglove.start_server(name="crane", host=host, port=port, capabilities=[])
         self.get_logger().info(
             f"Foxglove WebSocket server on ws://{host}:{self.server.port} (read-only), "
             f"{len(self.channels)} channels"
