@@ -11,11 +11,11 @@ STAMPS := $(VENV)/.stamps
 BUILD := build
 PY_PACKAGES := crane_common crane_sim crane_shaper crane_trajectory crane_drive crane_bringup
 IFACE_SRC := $(shell find crane_interfaces -type f -not -name '*.pyc')
-PKG_META := $(foreach p,$(PY_PACKAGES),$(p)/pyproject.toml $(p)/package.xml)
+PKG_META := $(foreach p,$(PY_PACKAGES),$(p)/setup.cfg $(p)/setup.py $(p)/pyproject.toml $(p)/package.xml)
 # The scenario `make demo` runs.
 SCENARIO ?= koper-demo
 
-.PHONY: setup demo test test-fast bench soak lint format lock clean distclean
+.PHONY: setup demo test test-fast bench soak lint format colcon-check lock clean distclean
 
 setup: $(STAMPS)/packages
 
@@ -32,6 +32,8 @@ $(STAMPS)/interfaces: $(STAMPS)/deps $(IFACE_SRC) tools/build_interfaces.sh
 $(STAMPS)/packages: $(STAMPS)/interfaces $(PKG_META) tools/ament_symlink_install.py
 	$(PY) -m pip install -q --no-build-isolation --no-deps $(foreach p,$(PY_PACKAGES),-e ./$(p))
 	$(PY) tools/ament_symlink_install.py $(PY_PACKAGES)
+	@# a colcon workspace holding this clone must not find the venv's links to our manifests
+	@mkdir -p $(BUILD) && touch $(VENV)/COLCON_IGNORE $(BUILD)/COLCON_IGNORE
 	@touch $@
 
 # The main job: the ship-to-shore cycle on the live lockstep graph, with and without
@@ -63,6 +65,11 @@ lint: setup
 format: setup
 	$(VENV)/bin/ruff format .
 	$(VENV)/bin/ruff check --fix .
+
+# The repo built as a ROS 2 workspace by colcon (from the lock) against the venv's ROS, and
+# crane-offline paper-000 run from its install space (tools/colcon_check.sh).
+colcon-check: setup
+	tools/colcon_check.sh $(VENV) $(BUILD)/colcon-ws
 
 # Re-resolve requirements.in in a scratch venv and rewrite the pins.
 lock:

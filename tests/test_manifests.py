@@ -61,18 +61,24 @@ def test_package_xml_matches_the_imports(package):
 @pytest.mark.parametrize("package", PACKAGES)
 def test_console_scripts_are_where_ros2_run_looks(package):
     """``ros2 run PKG EXE`` and ``ros2 pkg executables`` look in <prefix>/lib/PKG."""
+    import configparser
     import os
-    import tomllib
 
     from ament_index_python.packages import get_package_prefix
 
     os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)
-    scripts = tomllib.loads((ROOT / package / "pyproject.toml").read_text())["project"].get(
-        "scripts", {}
-    )
+    cfg = configparser.ConfigParser()
+    cfg.read(ROOT / package / "setup.cfg")
+    entries = cfg.get("options.entry_points", "console_scripts", fallback="")
+    scripts = [line.split("=")[0].strip() for line in entries.splitlines() if line.strip()]
     lib = Path(get_package_prefix(package)) / "lib" / package
     for script in scripts:
         assert os.access(lib / script, os.X_OK), f"{lib / script} is not an executable"
+    if not scripts:
+        return
+    # the ament_python convention that puts them there under colcon
+    assert cfg.get("install", "install_scripts", fallback="") == f"$base/lib/{package}"
+    assert cfg.get("develop", "script_dir", fallback="") == f"$base/lib/{package}"
 
 
 def test_a_choice_parameter_names_its_choices_as_a_constraint():
@@ -83,3 +89,24 @@ def test_a_choice_parameter_names_its_choices_as_a_constraint():
     choice = descriptor(ParamSpec("shaper.kind", "zv", "the shaper", choices=("zv", "zvd")))
     assert choice.additional_constraints == "one of: zv, zvd"
     assert descriptor(ParamSpec("x", 1.0, "a number", "m", 0.0, 2.0)).additional_constraints == ""
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_the_venv_holds_every_data_file_of_setup_cfg_as_a_live_link(package):
+    """make setup installs setup.cfg's data files as colcon --symlink-install does."""
+    sys.path.insert(0, str(ROOT / "tools"))
+    try:
+        from ament_symlink_install import data_files
+    finally:
+        sys.path.pop(0)
+    pairs = data_files(ROOT / package)
+    dests = {dest for dest, _ in pairs}
+    assert f"share/ament_index/resource_index/packages/{package}" in dests
+    assert f"share/{package}/package.xml" in dests
+    for dest, source in pairs:
+        installed = Path(sys.prefix) / dest
+        assert installed.is_symlink(), f"{installed} is not a link"
+        assert installed.resolve() == source.resolve()
+    if package == "crane_bringup":
+        scenarios = Path(sys.prefix) / "share" / package / "scenarios"
+        assert (scenarios / "koper-demo.yaml").is_file()

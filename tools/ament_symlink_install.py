@@ -1,14 +1,16 @@
 """Register the project's Python packages in the venv's ament index (a symlink install).
 
-What colcon's ``--symlink-install`` does for an ament_python package, for a venv prefix:
+What ``colcon build --symlink-install`` does for an ament_python package, for the venv
+prefix that ``make setup`` installs into with ``pip install -e`` (pip's editable wheels
+carry no data files and put console scripts in ``bin``). Read from the package's
+``setup.cfg``, the same metadata pip and colcon use:
 
-- ``<prefix>/share/ament_index/resource_index/packages/<pkg>``: the marker that
-  ``ament_index_python.get_package_share_directory`` looks for,
-- ``<prefix>/share/<pkg>/package.xml``, and every data folder the package lists in
-  ``[tool.crane.share]`` of its pyproject.toml, as symlinks into the source tree, so an
-  edited scenario or params file is live without reinstalling,
-- ``<prefix>/lib/<pkg>/<script>`` for each console script of ``[project.scripts]``, a
-  symlink to ``<prefix>/bin/<script>``: where ``ros2 run <pkg> <script>`` and ``ros2 pkg
+- ``[options.data_files]``: each ``DEST = PATTERN`` installed as symlinks into the source
+  tree (the ament index marker, ``share/<pkg>/package.xml``, the data folders), so an
+  edited scenario or params file is live without reinstalling; a ``folder/*`` pattern
+  links the folder itself, so a new file in it is live too;
+- ``[options.entry_points] console_scripts``: ``<prefix>/lib/<pkg>/<script>``, a symlink
+  to ``<prefix>/bin/<script>``, where ``ros2 run <pkg> <script>`` and ``ros2 pkg
   executables`` look (ament_python installs them there).
 
 Idempotent. Usage: ``python tools/ament_symlink_install.py PKG_DIR [PKG_DIR ...]`` with the
@@ -17,8 +19,9 @@ venv's python (the prefix is ``sys.prefix``).
 
 from __future__ import annotations
 
+import configparser
+import shutil
 import sys
-import tomllib
 from pathlib import Path
 
 
@@ -27,25 +30,52 @@ def _link(target: Path, link: Path) -> None:
     if link.is_symlink() or link.exists():
         if link.is_symlink() and link.resolve() == target.resolve():
             return
-        link.unlink()
+        if link.is_dir() and not link.is_symlink():
+            shutil.rmtree(link)  # a copy left by an earlier, non-symlink install
+        else:
+            link.unlink()
     link.symlink_to(target)
+
+
+def _lines(value: str) -> list[str]:
+    return [line.strip() for line in value.splitlines() if line.strip()]
+
+
+def data_files(pkg_dir: Path) -> list[tuple[str, Path]]:
+    """``(destination relative to the prefix, source)`` pairs of setup.cfg's data files."""
+    cfg = configparser.ConfigParser()
+    cfg.read(pkg_dir / "setup.cfg")
+    pairs: list[tuple[str, Path]] = []
+    if not cfg.has_section("options.data_files"):
+        return pairs
+    for dest, patterns in cfg.items("options.data_files"):
+        for pattern in _lines(patterns):
+            folder = Path(pattern).parent
+            if pattern.endswith("/*") and Path(dest).name == folder.name:
+                pairs.append((dest, pkg_dir / folder))
+                continue
+            sources = sorted(pkg_dir.glob(pattern))
+            if not sources:
+                raise SystemExit(
+                    f"ament_symlink_install: {pkg_dir.name}: {pattern} matches nothing"
+                )
+            pairs += [(f"{dest}/{source.name}", source) for source in sources]
+    return pairs
+
+
+def console_scripts(pkg_dir: Path) -> list[str]:
+    cfg = configparser.ConfigParser()
+    cfg.read(pkg_dir / "setup.cfg")
+    entries = cfg.get("options.entry_points", "console_scripts", fallback="")
+    return [line.split("=", 1)[0].strip() for line in _lines(entries)]
 
 
 def install(pkg_dir: Path, prefix: Path) -> None:
     pkg_dir = pkg_dir.resolve()
     name = pkg_dir.name
-    pyproject = tomllib.loads((pkg_dir / "pyproject.toml").read_text())
-    share = prefix / "share"
-    marker = share / "ament_index" / "resource_index" / "packages" / name
-    marker.parent.mkdir(parents=True, exist_ok=True)
-    marker.touch()
-    _link(pkg_dir / "package.xml", share / name / "package.xml")
-    for folder in pyproject.get("tool", {}).get("crane", {}).get("share", []):
-        source = pkg_dir / folder
-        if not source.is_dir():
-            raise SystemExit(f"ament_symlink_install: {name}: share folder {source} is missing")
-        _link(source, share / name / folder)
-    for script in pyproject.get("project", {}).get("scripts", {}):
+    for dest, source in data_files(pkg_dir):
+        _link(source, prefix / dest)
+    for script in console_scripts(pkg_dir):
         executable = prefix / "bin" / script
         if not executable.is_file():
             raise SystemExit(f"ament_symlink_install: {name}: {executable} is not installed")

@@ -1,0 +1,5 @@
+"""crane_drive for setuptools and colcon (ament_python): the metadata is in setup.cfg."""
+
+from setuptools import setup
+
+setup()
