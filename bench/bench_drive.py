@@ -28,13 +28,15 @@ def _measure(context, executor, nodes_to_add, steps: int) -> np.ndarray:
     from rclpy.node import Node
 
     from crane_common.ros import CONTROL_QOS
-    from crane_interfaces.msg import DriveForce, TrolleyState, VelocityReference
+    from crane_interfaces.msg import DriveForce, SwayAngle, TrolleyState, VelocityReference
 
     rig = Node("bench_rig", namespace="crane", context=context)
     for n in nodes_to_add:
         executor.add_node(n)
     executor.add_node(rig)
     state_pub = rig.create_publisher(TrolleyState, "trolley_state", CONTROL_QOS)
+    # the drive's lockstep step waits for the sway measurement too (the closed loop's input)
+    sway_pub = rig.create_publisher(SwayAngle, "sway_angle", CONTROL_QOS)
     shaper_pub = rig.create_publisher(VelocityReference, "shaper/velocity_reference", CONTROL_QOS)
     traj_pub = rig.create_publisher(VelocityReference, "trajectory/velocity_reference", CONTROL_QOS)
     arrived: dict[int, float] = {}
@@ -48,6 +50,7 @@ def _measure(context, executor, nodes_to_add, steps: int) -> np.ndarray:
     deadline = time.monotonic() + 30
     while not (
         state_pub.get_subscription_count()
+        and sway_pub.get_subscription_count()
         and shaper_pub.get_subscription_count()
         and traj_pub.get_subscription_count()
         and rig.count_publishers("/crane/drive_force")
@@ -64,7 +67,10 @@ def _measure(context, executor, nodes_to_add, steps: int) -> np.ndarray:
         ref.header.stamp = st.header.stamp
         idle = VelocityReference(source="trajectory")
         idle.header.stamp = st.header.stamp
+        sway = SwayAngle(status=SwayAngle.STATUS_FRESH)
+        sway.header.stamp = st.header.stamp
         state_pub.publish(st)
+        sway_pub.publish(sway)
         shaper_pub.publish(ref)
         executor.spin_once(timeout_sec=0.0)
         t0 = time.perf_counter()
