@@ -97,6 +97,8 @@ def _params_file(
             f"    control_rate: {rate_hz}",
             "    lockstep: false",
         ]
+        if node == "shaper":  # the probe is the operator
+            lines.append("    operator_sources: [realtime_probe]")
     path.write_text("\n".join(lines) + "\n")
     return path
 

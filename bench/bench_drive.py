@@ -105,6 +105,7 @@ def main() -> None:
         parameter_overrides=[
             Parameter("lockstep", value=True),
             Parameter("lockstep_timeout", value=10.0),
+            Parameter("reference_writers", value=["bench_rig"]),
         ],
     )
     results["one_process_ms"] = _measure(ctx, ex, [drive], STEPS)
@@ -120,6 +121,8 @@ def main() -> None:
             "lockstep:=true",
             "-p",
             "lockstep_timeout:=10.0",
+            "-p",
+            "reference_writers:=[bench_rig]",
         ],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,

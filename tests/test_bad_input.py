@@ -32,10 +32,18 @@ BAD = [math.nan, math.inf, -math.inf, 1e9, -2.0]
 
 
 def test_flood_of_bad_demands_never_reaches_the_drive(ros_context, spin_until):
+    # the rig plays the operator and the trajectory stage
     shaper = ShaperNode(
-        context=ros_context, parameter_overrides=[Parameter("joystick_timeout", value=30.0)]
+        context=ros_context,
+        parameter_overrides=[
+            Parameter("joystick_timeout", value=30.0),
+            Parameter("operator_sources", value=["rig"]),
+        ],
     )
-    drive = DriveNode(context=ros_context)
+    drive = DriveNode(
+        context=ros_context,
+        parameter_overrides=[Parameter("reference_writers", value=["shaper", "rig"])],
+    )
     rig = Node("rig", namespace="crane", context=ros_context)
     state_pub = rig.create_publisher(TrolleyState, "trolley_state", CONTROL_QOS)
     traj_pub = rig.create_publisher(VelocityReference, "trajectory/velocity_reference", CONTROL_QOS)

@@ -15,6 +15,7 @@ from rcl_interfaces.msg import (
     FloatingPointRange,
     IntegerRange,
     ParameterDescriptor,
+    ParameterType,
     SetParametersResult,
 )
 from rclpy.clock import Clock, ClockType
@@ -225,6 +226,85 @@ def publisher_names(node: Node, topic: str) -> list[str]:
         f"{i.node_namespace.rstrip('/')}/{i.node_name}"
         for i in node.get_publishers_info_by_topic(node.resolve_topic_name(topic))
     )
+
+
+def declare_trusted_nodes(
+    node: Node, name: str, default: Iterable[str], description: str
+) -> frozenset[str]:
+    """A read-only string-array parameter of node names, resolved to ``/namespace/name``.
+
+    A relative name (``shaper``) is in the node's own namespace, an absolute one
+    (``/joy_node``) as written. Read-only: only the launch sets it, not a running peer's
+    ``ros2 param set`` (whoever could set it could let themselves in).
+    """
+    desc = ParameterDescriptor(
+        description=description,
+        type=ParameterType.PARAMETER_STRING_ARRAY,
+        read_only=True,
+    )
+    names = node.declare_parameter(name, list(default), desc).value
+    ns = node.get_namespace().rstrip("/")
+    resolved = set()
+    for entry in names:
+        bare = entry.strip("/")
+        if not bare or any(not (c.isalnum() or c in "_/") for c in bare):
+            raise ValueError(f"parameter {name}: {entry!r} is not a node name")
+        resolved.add(entry if entry.startswith("/") else f"{ns}/{entry}")
+    return frozenset(resolved)
+
+
+class WriterGuard:
+    """Takes a command topic's messages only while no untrusted node publishes on it.
+
+    This rclpy's MessageInfo names no publisher, so one message cannot be told from
+    another (docs/design.md §5): while a foreign writer is on the topic, every message on it
+    is refused (the stage takes a refused command as no command, so the crane stops rather
+    than follow someone it cannot tell from its own source). Two views decide:
+
+    - the graph's names of the topic's publishers, refreshed by :meth:`refresh` (a few ms
+      behind DDS; it names the intruder);
+    - DDS's own count of writers matched to this subscription, read with every message: it
+      counts a new writer before any of its data arrives, so a writer beyond ``max_writers``
+      is refused even before the graph names it.
+
+    A foreign writer alone on the topic (its stage absent) is refused once the graph shows
+    it; a legitimate stage that the graph does not show yet is not refused (the count is
+    within ``max_writers``), so start-up is not disturbed.
+    """
+
+    def __init__(
+        self, node: Node, subscription: Any, trusted: frozenset[str], max_writers: int
+    ) -> None:
+        self._node = node
+        self._subscription = subscription
+        self.topic = subscription.topic_name
+        self.trusted = trusted
+        self.max_writers = max_writers
+        self.foreign: list[str] = []
+        self.refused = 0
+
+    def refresh(self) -> list[str]:
+        """Re-read the graph; return the untrusted publishers (logged when they change)."""
+        foreign = [n for n in publisher_names(self._node, self.topic) if n not in self.trusted]
+        if foreign and foreign != self.foreign:
+            self._node.get_logger().error(
+                f"refusing {self.topic}: published by {', '.join(foreign)}, not by "
+                f"{', '.join(sorted(self.trusted))}; its commands are ignored (the crane "
+                "stops) while they publish"
+            )
+        self.foreign = foreign
+        return foreign
+
+    def accepts(self) -> bool:
+        """Whether the message just received may be acted on; counts it when not."""
+        if self.foreign or self._subscription.get_publisher_count() > self.max_writers:
+            self.refused += 1
+            return False
+        return True
+
+    def report(self) -> str:
+        """``/topic: /ns/node, ...`` while foreign writers are there, else empty."""
+        return f"{self.topic}: {', '.join(self.foreign)}" if self.foreign else ""
 
 
 def barrier_report(barrier: Any) -> tuple[dict[str, Any], str]:

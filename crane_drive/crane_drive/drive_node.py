@@ -27,12 +27,14 @@ from crane_common.lockstep import StepBarrier
 from crane_common.ros import (
     CONTROL_PUB_QOS,
     CONTROL_QOS,
+    ERROR,
     WARN,
     WATCH_PERIOD_S,
     Diagnostics,
     ValidatedParameters,
+    WriterGuard,
     barrier_report,
-    publisher_names,
+    declare_trusted_nodes,
     run,
     wall_now,
     wall_timer,
@@ -69,17 +71,14 @@ def to_state(msg: TrolleyState) -> DriveState:
     )
 
 
-# The reference topics and the one stage that may publish each (node names in the namespace).
-REFERENCE_WRITERS = {
-    "shaper/velocity_reference": "shaper",
-    "trajectory/velocity_reference": "trajectory",
-}
+# The nodes whose velocity references the drive takes, by default: the two stages (names in
+# the drive's namespace). A reference topic has one writer, its stage.
+REFERENCE_WRITERS = ("shaper", "trajectory")
 
 
 class DriveNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("drive", namespace="crane", **kwargs)
-        self._foreign_seen: dict[str, list[str]] = {}
         self.bridge: DriveBridge | None = None
         self.last_command = None
         self.cancel_requests = 0
@@ -95,17 +94,27 @@ class DriveNode(Node):
         )
         self.create_subscription(TrolleyState, "trolley_state", self._on_state, CONTROL_QOS)
         self.create_subscription(SwayAngle, "sway_angle", self._on_sway, CONTROL_QOS)
+        trusted = declare_trusted_nodes(
+            self,
+            "reference_writers",
+            REFERENCE_WRITERS,
+            "Nodes (relative names are in this namespace) whose velocity references are "
+            "taken. A reference topic that any other node also publishes is refused as a "
+            "whole, named on /diagnostics; its source goes stale and the crane stops.",
+        )
+        self._writer_guards: dict[str, WriterGuard] = {}
         for name in SOURCES:
-            self.create_subscription(
+            sub = self.create_subscription(
                 VelocityReference,
                 f"{name}/velocity_reference",
                 lambda msg, name=name: self._on_reference(name, msg),
                 CONTROL_QOS,
             )
+            self._writer_guards[name] = WriterGuard(self, sub, trusted, max_writers=1)
         # Cancelling every goal (an all-zero GoalInfo) is the action protocol's own way for
         # a party that did not send the goal to stop it.
         self._cancel = self.create_client(CancelGoal, "move_to/_action/cancel_goal")
-        wall_timer(self, WATCH_PERIOD_S, lambda: self._answer(self._barrier.expire(wall_now())))
+        wall_timer(self, WATCH_PERIOD_S, self._on_watch)
         Diagnostics(self, self._report)
 
     def _commit(self, params: BridgeParams) -> None:
@@ -114,8 +123,17 @@ class DriveNode(Node):
         else:
             self.bridge.update_params(params)
 
+    def _on_watch(self) -> None:
+        for guard in self._writer_guards.values():
+            guard.refresh()
+        self._answer(self._barrier.expire(wall_now()))
+
     def _on_reference(self, name: str, msg: VelocityReference) -> None:
-        self.bridge.on_reference(SOURCES[name], to_reference(msg))
+        # A refused reference never reaches the bridge: to it the source falls silent, goes
+        # stale after command_timeout and the watchdog (or the other source) takes over. In
+        # lockstep the step still goes on.
+        if self._writer_guards[name].accepts():
+            self.bridge.on_reference(SOURCES[name], to_reference(msg))
         self._answer(self._barrier.offer(name, stamp_ns(msg.header.stamp), msg, wall_now()))
 
     def _on_sway(self, msg: SwayAngle) -> None:
@@ -159,27 +177,19 @@ class DriveNode(Node):
             self.get_logger().warn("move aborted but no move_to action server to cancel it")
 
     def foreign_publishers(self) -> dict[str, list[str]]:
-        """Per reference topic, the nodes publishing on it other than the stage it belongs to.
-
-        Named on /diagnostics and in the log, not refused: this rclpy's MessageInfo carries no
-        publisher identity, so a message cannot be told from the stage's own (docs/design.md
-        §5). The graph says that a foreign writer exists, and which node it is.
-        """
-        ns = self.get_namespace().rstrip("/")
+        """Per reference topic (relative name), the untrusted nodes publishing on it now."""
         foreign = {}
-        for topic, stage in REFERENCE_WRITERS.items():
-            others = [n for n in publisher_names(self, topic) if n != f"{ns}/{stage}"]
-            if others:
-                foreign[topic] = others
-        if foreign and foreign != self._foreign_seen:
-            self.get_logger().warn(f"foreign publishers on the reference topics: {foreign}")
-        self._foreign_seen = foreign
+        for name, guard in self._writer_guards.items():
+            names = guard.refresh()
+            if names:
+                foreign[f"{name}/velocity_reference"] = names
         return foreign
 
     def _report(self):
         foreign = self.foreign_publishers()
         values: dict[str, Any] = dict(self.bridge.counters.as_dict())
         values["foreign_publishers"] = "; ".join(f"{t}: {', '.join(n)}" for t, n in foreign.items())
+        values["refused_references"] = sum(g.refused for g in self._writer_guards.values())
         values.update(self.bridge.sway_counters())
         values["sway_control_mode"] = self.bridge.params.sway_mode.value
         values["cancel_requests"] = self.cancel_requests
@@ -193,9 +203,9 @@ class DriveNode(Node):
         level, message = cmd.level, cmd.message
         if lost and not level:  # the bridge's levels are ints, 0 is OK
             level, message = WARN, f"{message}; {lost}"
-        if foreign:  # said whatever else is said, at least as a warning
-            level = level or WARN
-            message = f"{message}; foreign publishers: {values['foreign_publishers']}"
+        if foreign:  # said whatever else is said: the crane cannot be commanded
+            level = ERROR
+            message = f"{message}; refused, foreign publishers: {values['foreign_publishers']}"
         return level, message, values
 
 

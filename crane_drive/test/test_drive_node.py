@@ -25,6 +25,7 @@ pytestmark = pytest.mark.integration
 class Rig:
     def __init__(self, context, spin_until, **params) -> None:
         self.spin_until = spin_until
+        params.setdefault("reference_writers", ["rig"])  # the rig stands in for both stages
         self.drive = DriveNode(
             context=context, parameter_overrides=[Parameter(k, value=v) for k, v in params.items()]
         )
@@ -128,12 +129,51 @@ def test_invalid_parameters_are_refused_with_a_reason(rig):
     assert r.drive.bridge.params.arbiter.command_timeout_s == pytest.approx(0.5)
 
 
-def test_a_foreign_publisher_on_a_reference_topic_is_named_on_diagnostics(rig, ros_context):
-    """The rig publishes both references as node /crane/rig, not as the stages: foreign.
-    A node named like the stage is not."""
-    from crane_common.ros import WARN
+def test_a_foreign_writer_on_a_reference_topic_is_refused_and_named(rig, ros_context):
+    """An intruder on shaper/velocity_reference: every reference on that topic is refused
+    (the stage's cannot be told from the intruder's), so the trolley is not driven; the
+    intruder is named on /diagnostics. Once it is gone, the stage drives again."""
+    from crane_common.ros import ERROR
 
     r = rig()
+    intruder = Node("intruder", namespace="crane", context=ros_context)
+    pub = intruder.create_publisher(VelocityReference, "shaper/velocity_reference", CONTROL_QOS)
+    r.executor.add_node(intruder)
+    try:
+        assert r.spin_until(
+            r.executor,
+            lambda: (
+                r.drive.foreign_publishers() == {"shaper/velocity_reference": ["/crane/intruder"]}
+            ),
+            5.0,
+        )
+        for k in range(30):
+            msg = VelocityReference(trolley_velocity=1.0, source="shaper", active=True)
+            msg.header.stamp = r.stamp(k)
+            pub.publish(msg)
+            r.ref("shaper", k, velocity=1.0, active=True)
+            r.state(k)
+            assert r.spin_until(r.executor, lambda k=k: len(r.forces) == k + 1, 5.0)
+        assert max(abs(f.trolley) for f in r.forces) < 1e-6
+        level, message, values = r.drive._report()
+        assert level == ERROR
+        assert "refused, foreign publishers: shaper/velocity_reference: /crane/intruder" in message
+        assert values["refused_references"] >= 30
+    finally:
+        r.executor.remove_node(intruder)
+        intruder.destroy_node()
+    assert r.spin_until(r.executor, lambda: r.drive.foreign_publishers() == {}, 5.0)
+    for k in range(30, 60):
+        r.ref("shaper", k, velocity=1.0, active=True)
+        r.state(k)
+        assert r.spin_until(r.executor, lambda k=k: len(r.forces) == k + 1, 5.0)
+    assert r.forces[-1].trolley > 1000.0  # [N]: accelerating towards 1 m/s
+
+
+def test_the_stages_are_the_default_writers_and_the_list_is_read_only(rig, ros_context):
+    """By default only /crane/shaper and /crane/trajectory may write references: the rig
+    is foreign on both topics, a node named like the stage is not."""
+    r = rig(reference_writers=["shaper", "trajectory"])
     stage = Node("shaper", namespace="crane", context=ros_context)
     try:
         stage.create_publisher(VelocityReference, "shaper/velocity_reference", CONTROL_QOS)
@@ -149,18 +189,9 @@ def test_a_foreign_publisher_on_a_reference_topic_is_named_on_diagnostics(rig, r
             "shaper/velocity_reference": ["/crane/rig"],
             "trajectory/velocity_reference": ["/crane/rig"],
         }
-        for k in range(3):  # a command, so that the report is past "waiting for state"
-            r.state(k)
-            r.sway(k)
-            r.ref("shaper", k)
-            r.ref("trajectory", k)
-        assert r.spin_until(r.executor, lambda: r.drive.last_command is not None, 5.0)
-        level, message, values = r.drive._report()
-        assert (level if isinstance(level, int) else level[0]) >= WARN[0]
-        assert "foreign publishers: shaper/velocity_reference: /crane/rig" in message
-        assert values["foreign_publishers"] == (
-            "shaper/velocity_reference: /crane/rig; trajectory/velocity_reference: /crane/rig"
-        )
+        result = r.drive.set_parameters([Parameter("reference_writers", value=["rig"])])[0]
+        assert not result.successful
+        assert "read-only" in result.reason
     finally:
         r.executor.remove_node(stage)
         stage.destroy_node()

@@ -24,13 +24,16 @@ from crane_common.ros import (
     COMMAND_QOS,
     CONTROL_PUB_QOS,
     CONTROL_QOS,
+    ERROR,
     OK,
     WARN,
     WATCH_PERIOD_S,
     Diagnostics,
     RecentIncrease,
     ValidatedParameters,
+    WriterGuard,
     barrier_report,
+    declare_trusted_nodes,
     publisher_names,
     run,
     wall_now,
@@ -47,6 +50,9 @@ def _demand(msg: JoystickCommand) -> Demand:
 
 
 REJECT_WARN_S = 5.0
+# The nodes whose operator demands are taken, by default: the scenario player, crane-teleop
+# (both in this namespace) and a joy node (`ros2 run joy joy_node`) on /joy.
+OPERATOR_SOURCES = ("scenario_player", "teleop", "/joy_node")
 
 
 class ShaperNode(Node):
@@ -66,8 +72,20 @@ class ShaperNode(Node):
             VelocityReference, "shaper/velocity_reference", CONTROL_PUB_QOS
         )
         self.create_subscription(TrolleyState, "trolley_state", self._on_state, CONTROL_QOS)
-        self.create_subscription(JoystickCommand, "joystick", self._on_joystick, COMMAND_QOS)
-        self.create_subscription(Joy, "/joy", self._on_joy, 10)
+        trusted = declare_trusted_nodes(
+            self,
+            "operator_sources",
+            OPERATOR_SOURCES,
+            "Nodes (relative names are in this namespace) whose joystick and /joy demands are "
+            "taken. While any other node publishes on one of the two, every demand on it is "
+            "refused (a zero demand: sway-free stop), named on /diagnostics.",
+        )
+        joystick = self.create_subscription(
+            JoystickCommand, "joystick", self._on_joystick, COMMAND_QOS
+        )
+        joy = self.create_subscription(Joy, "/joy", self._on_joy, 10)
+        self._joystick_guard = WriterGuard(self, joystick, trusted, max_writers=len(trusted))
+        self._joy_guard = WriterGuard(self, joy, trusted, max_writers=len(trusted))
         wall_timer(self, WATCH_PERIOD_S, self._on_watch)
         # a rejected demand warns on /diagnostics for this long after the last one [s, wall]
         self._rejections = RecentIncrease(REJECT_WARN_S)
@@ -103,9 +121,12 @@ class ShaperNode(Node):
                 throttle_duration_sec=1.0,
             )
 
+    def _take_guarded(self, guard: WriterGuard, demand: Demand | str) -> None:
+        self._take(demand if guard.accepts() else "foreign_publisher")
+
     def _on_joystick(self, msg: JoystickCommand) -> None:
         if not self._lockstep:
-            self._take(_demand(msg))
+            self._take_guarded(self._joystick_guard, _demand(msg))
         self._answer(self._barrier.offer("joystick", stamp_ns(msg.header.stamp), msg, wall_now()))
 
     def _check_operator_sources(self) -> list[str]:
@@ -126,12 +147,14 @@ class ShaperNode(Node):
         return names
 
     def _on_joy(self, msg: Joy) -> None:
-        self._take(map_joy(msg, self._gate.values))
+        self._take_guarded(self._joy_guard, map_joy(msg, self._gate.values))
 
     def _on_state(self, msg: TrolleyState) -> None:
         self._answer(self._barrier.offer("state", stamp_ns(msg.header.stamp), msg, wall_now()))
 
     def _on_watch(self) -> None:
+        self._joystick_guard.refresh()
+        self._joy_guard.refresh()
         self._answer(self._barrier.expire(wall_now()))
 
     def _answer(self, steps) -> None:
@@ -145,7 +168,7 @@ class ShaperNode(Node):
                 # sends the next step's joystick ahead, and it may come before this step's
                 # state (taking it on arrival made a run differ from the last). A step that
                 # timed out holds the demand taken last (and the joystick timeout runs).
-                self._take(_demand(joy))
+                self._take_guarded(self._joystick_guard, _demand(joy))
             ref = self.stage.step(step.stamp_ns / NS_PER_S, state.rope_length)
             msg = VelocityReference(
                 trolley_velocity=ref.trolley_velocity,
@@ -172,6 +195,13 @@ class ShaperNode(Node):
         }
         sources = self._check_operator_sources()
         values["joystick_publishers"] = ",".join(sources)
+        refused = "; ".join(
+            r for r in (self._joystick_guard.report(), self._joy_guard.report()) if r
+        )
+        values["foreign_publishers"] = refused
+        values["refused_demands"] = self._joystick_guard.refused + self._joy_guard.refused
+        if refused:
+            return ERROR, f"operator demands refused, foreign publishers: {refused}", values
         if lost:
             return WARN, lost, values
         if len(sources) > 1:

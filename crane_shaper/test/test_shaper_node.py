@@ -26,6 +26,8 @@ class Rig:
 
     def __init__(self, context, spin_until, **params) -> None:
         self.spin_until = spin_until
+        # the rig is the operator (as the scenario player is in a run), the teleop a second one
+        params.setdefault("operator_sources", ["rig", "teleop"])
         overrides = [Parameter(k, value=v) for k, v in params.items()]
         self.shaper = ShaperNode(context=context, parameter_overrides=overrides)
         self.node = Node("rig", namespace="crane", context=context)
@@ -245,3 +247,37 @@ def test_two_operator_sources_on_joystick_are_named_on_diagnostics(rig, ros_cont
         r.executor.remove_node(teleop)
         teleop.destroy_node()
     assert r.spin_until(r.executor, lambda: r.shaper._report()[0] == OK, 5.0)
+
+
+def test_a_foreign_joystick_publisher_is_refused_and_named(rig, ros_context):
+    """An intruder publishing full demands on joystick: every demand on the topic is refused
+    (a zero demand), so the trolley is not driven, and the intruder is named. Once it is
+    gone, the rig's demand drives again."""
+    from crane_common.ros import ERROR
+
+    r = rig(joystick_timeout=30.0)
+    intruder = Node("intruder", namespace="crane", context=ros_context)
+    pub = intruder.create_publisher(JoystickCommand, "joystick", 10)
+    r.executor.add_node(intruder)
+    try:
+        assert r.spin_until(r.executor, lambda: r.shaper._report()[0] == ERROR, 5.0)
+        for _ in range(20):
+            msg = JoystickCommand(trolley=1.0, enable=True)
+            msg.header.stamp = r.stamp()
+            pub.publish(msg)
+            r.command(trolley=1.0)
+            r.steps(5)
+        assert max(abs(ref.trolley_velocity) for ref in r.refs) < 1e-12
+        level, message, values = r.shaper._report()
+        assert (
+            message
+            == "operator demands refused, foreign publishers: /crane/joystick: /crane/intruder"
+        )
+        assert values["refused_demands"] >= 20
+        assert r.shaper.stage.counters.rejected["foreign_publisher"] >= 20
+    finally:
+        r.executor.remove_node(intruder)
+        intruder.destroy_node()
+    assert r.spin_until(r.executor, lambda: r.shaper._report()[0] != ERROR, 5.0)
+    r.command(trolley=1.0)
+    assert r.steps(50)[-1].trolley_velocity > 0.01
