@@ -119,3 +119,85 @@ def test_the_teleop_drives_an_interactive_session_and_stops_it_sway_free(
     run = json.loads(summary.read_text())["yard"]
     assert run["metrics"]["run"]["peak_sway_rad"] < 0.05
     assert run["timing"]["late_steps"] is not None
+
+
+def test_a_foreign_process_cannot_move_a_running_crane_and_is_named(
+    tmp_path, ros_context, spin_until
+):
+    """This test's process publishes full joystick demands and moving velocity references
+    into a running (interactive, real-time) graph as /crane/intruder: the trolley stays at
+    rest, and the shaper and the drive name the intruder at ERROR on /diagnostics."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+
+    from crane_common.ros import COMMAND_QOS, CONTROL_QOS, ERROR
+    from crane_interfaces.msg import JoystickCommand, TrolleyState, VelocityReference
+
+    scenario = tmp_path / "yard.yaml"
+    scenario.write_text(SCENARIO)
+    proc = subprocess.Popen(
+        [str(BIN / "crane-bringup"), str(scenario), "--interactive"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=os.environ.copy(),
+        start_new_session=True,
+    )  # fmt: skip
+    node = Node("intruder", namespace="/crane", context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    joystick = node.create_publisher(JoystickCommand, "joystick", COMMAND_QOS)
+    references = {
+        name: node.create_publisher(VelocityReference, f"{name}/velocity_reference", CONTROL_QOS)
+        for name in ("shaper", "trajectory")
+    }
+    seen: dict[str, object] = {"state": None, "max_v": 0.0}
+    status: dict[str, tuple[int, str]] = {}
+
+    def on_state(m: TrolleyState) -> None:
+        seen["state"] = m
+        seen["max_v"] = max(float(seen["max_v"]), abs(m.trolley_velocity))
+
+    def on_diagnostics(m: DiagnosticArray) -> None:
+        for s in m.status:
+            status[s.name] = (s.level[0], s.message)
+
+    node.create_subscription(TrolleyState, "trolley_state", on_state, CONTROL_QOS)
+    node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 50)
+
+    def intrude() -> None:
+        state = seen["state"]
+        if state is None:
+            return
+        joystick.publish(JoystickCommand(trolley=1.0, enable=True, header=state.header))
+        for name, pub in references.items():
+            pub.publish(
+                VelocityReference(
+                    trolley_velocity=1.0,
+                    trolley_acceleration=0.5,
+                    source=name,
+                    active=True,
+                    header=state.header,  # fresh: the plant's own newest stamp
+                )
+            )
+
+    def named(name: str) -> bool:
+        level, message = status.get(f"/crane/{name}", (0, ""))
+        return level == ERROR[0] and "/crane/intruder" in message
+
+    try:
+        assert spin_until(executor, lambda: seen["state"] is not None, 60.0), "no plant"
+        node.create_timer(0.01, intrude)
+        assert spin_until(executor, lambda: named("drive") and named("shaper"), 20.0), status
+        t0 = seen["state"].header.stamp.sec
+        assert spin_until(executor, lambda: seen["state"].header.stamp.sec >= t0 + 3, 20.0)
+        assert float(seen["max_v"]) < 1e-6, seen  # 3 s of full demands: not moved
+        os.killpg(proc.pid, signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        executor.shutdown()
+        node.destroy_node()
+    assert proc.returncode == 0, out + err

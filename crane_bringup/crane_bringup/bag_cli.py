@@ -50,9 +50,11 @@ def _info(args) -> int:
     return 0
 
 
-#: the player's publishers: reliable and transient-local like the graph's, with a history
-#: deep enough that a slow subscriber (a recorder on a loaded machine) is never overtaken
-#: (a reliable writer drops its oldest unacknowledged message when the history is full)
+#: the player's publishers: reliable and volatile like the graph's (a `ros2 topic echo`
+#: sees what is played now), with a history deep enough that a slow subscriber (a recorder
+#: on a loaded machine) is never overtaken (a reliable writer drops its oldest
+#: unacknowledged message when the history is full); --wait-for holds the first message
+#: until DDS has matched the subscribers
 PLAY_QOS_DEPTH = 20_000
 
 
@@ -75,7 +77,7 @@ def _play(args) -> int:
     qos = QoSProfile(
         depth=PLAY_QOS_DEPTH,
         reliability=ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        durability=DurabilityPolicy.VOLATILE,
     )
 
     def target(topic: str) -> str:

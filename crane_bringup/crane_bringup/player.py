@@ -108,6 +108,9 @@ class ScenarioPlayer(Node):
         # it is paused at the end (it reports at once on pausing).
         self._plant_status_name = f"{namespace.rstrip('/')}/plant"
         self.plant_counters: dict[str, str] | None = None
+        # The recorder's own count of DDS-matched writers per topic ("matched <topic>").
+        self._recorder_status_name = f"{namespace.rstrip('/')}/recorder"
+        self.recorder_matched: dict[str, int] = {}
         self.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 10)
         self._sent: dict[int, tuple[MoveTo.Goal, dict[str, Any], float]] = {}
         wall_timer(self, 0.5, self._resend_unanswered_goals)
@@ -136,18 +139,26 @@ class ScenarioPlayer(Node):
             "shaper/velocity_reference": {"drive"},
             "trajectory/velocity_reference": {"drive"},
         }
+        recorded = [
+            "trolley_state",
+            "sway_angle",
+            "sway_angle_true",
+            "sway_angle_estimate",
+            "drive_force",
+            *(["joystick"] if self._joy_pub else []),
+            "shaper/velocity_reference",
+            "trajectory/velocity_reference",
+        ]
         if self.record:
-            for topic in (
-                "trolley_state",
-                "sway_angle",
-                "sway_angle_true",
-                "sway_angle_estimate",
-                "drive_force",
-                "joystick",
-                "shaper/velocity_reference",
-                "trajectory/velocity_reference",
-            ):
+            for topic in recorded:
                 subscribers.setdefault(topic, set()).add("recorder")
+            # Volatile topics: what is sent before DDS matched the recorder is not recorded,
+            # so wait for the recorder's own matched counts (it reports them at once).
+            missing += [
+                f"recorder matched to {topic} (by DDS)"
+                for topic in [f"{ns}/{t}" for t in recorded] + ["/clock"]
+                if self.recorder_matched.get(topic, 0) < 1
+            ]
         for topic, nodes in subscribers.items():
             have = {i.node_name for i in self.get_subscriptions_info_by_topic(f"{ns}/{topic}")}
             missing += [f"{n} subscribed to {topic}" for n in sorted(nodes - have)]
@@ -189,6 +200,12 @@ class ScenarioPlayer(Node):
         for status in msg.status:
             if status.name == self._plant_status_name:
                 self.plant_counters = {kv.key: kv.value for kv in status.values}
+            elif status.name == self._recorder_status_name:
+                self.recorder_matched = {
+                    kv.key.removeprefix("matched "): int(kv.value)
+                    for kv in status.values
+                    if kv.key.startswith("matched ")
+                }
 
     def _set_plant_paused(self, paused: bool) -> Any:
         value = ParameterValue(type=ParameterType.PARAMETER_BOOL, bool_value=paused)

@@ -16,6 +16,7 @@ import struct
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import rclpy
 from rclpy.executors import Executor, ExternalShutdownException
@@ -28,6 +29,9 @@ from crane_bringup.bag import BagWriter, crane_topics
 from crane_common.ros import (
     COMMAND_QOS,
     CONTROL_QOS,
+    OK,
+    WATCH_PERIOD_S,
+    Diagnostics,
     make_executor,
     signals_deferred,
     spin_until_stopped,
@@ -91,15 +95,24 @@ def stamp_of(cdr: bytes, msgtype: str) -> int:
 
 class Recorder(Node):
     def __init__(
-        self, out: Path, namespace: str, flush_interval_s: float, scenario: Path | None = None
+        self,
+        out: Path,
+        namespace: str,
+        flush_interval_s: float,
+        scenario: Path | None = None,
+        **kwargs: Any,
     ) -> None:
-        super().__init__("recorder", namespace=namespace)
+        super().__init__("recorder", namespace=namespace, **kwargs)
         self.bag = BagWriter(out)
         if scenario is not None:
             # The report reads the cycle's phases and goals from here.
             self.bag.set_metadata("crane.scenario", scenario.read_text())
         self.topics = crane_topics(namespace)
         self.counts: dict[str, int] = dict.fromkeys(self.topics, 0)
+        self.repeats = 0  # re-sent lockstep steps, recorded once
+        self._last: dict[str, bytes] = {}  # per control topic, the last message taken
+        self._recorded_subs: dict[str, Any] = {}
+        self._repeatable: set[str] = set()
         for topic, msgtype in self.topics.items():
             name = topic.rsplit(f"{namespace}/", 1)[-1].lstrip("/")
             qos = (
@@ -109,21 +122,50 @@ class Recorder(Node):
                 if name in _CONTROL
                 else _OTHER_QOS
             )
-            self.create_subscription(
+            self._recorded_subs[topic] = self.create_subscription(
                 message_class(msgtype),
                 topic,
                 lambda cdr, topic=topic, msgtype=msgtype: self._on_message(topic, msgtype, cdr),
                 qos,
                 raw=True,
             )
+            if name in _CONTROL:
+                self._repeatable.add(topic)
         wall_timer(self, flush_interval_s, self.bag.flush)
+        # The writers DDS has matched to each subscription, on /diagnostics at once when they
+        # change: the topics are volatile, so bringup starts the scenario clock only once
+        # every topic of the ring is matched here (nothing before that is recorded).
+        self.matched: dict[str, int] = {}
+        self._status_name = f"{self.get_namespace().rstrip('/')}/{self.get_name()}"
+        self._diagnostics = Diagnostics(self, self._report)
+        wall_timer(self, WATCH_PERIOD_S, self._check_matched)
+
+    def _check_matched(self) -> None:
+        matched = {t: sub.get_publisher_count() for t, sub in self._recorded_subs.items()}
+        if matched != self.matched:
+            self.matched = matched
+            self._diagnostics.publish()
+
+    def _report(self):
+        values = {f"matched {topic}": n for topic, n in sorted(self.matched.items())}
+        values["messages"] = sum(self.counts.values())
+        values["repeats_dropped"] = self.repeats
+        return OK, "recording", values
 
     def _on_message(self, topic: str, msgtype: str, cdr: bytes) -> None:
-        self.counts[topic] += 1
+        if topic in self._repeatable:
+            # A lockstep step re-sent (crane_common.lockstep.AnswerCache) comes again byte
+            # for byte, stamp included; a bag holds each step once.
+            if cdr == self._last.get(topic):
+                self.repeats += 1
+                return
+            self._last[topic] = bytes(cdr)
         if msgtype.endswith(("MarkerArray", "DiagnosticArray")):
             from rclpy.serialization import deserialize_message
 
             msg = deserialize_message(cdr, message_class(msgtype))
+            if hasattr(msg, "status") and all(s.name == self._status_name for s in msg.status):
+                return  # its own status: the bag holds the graph's, not the recorder's
             stamp = (
                 msg.header.stamp
                 if hasattr(msg, "header")
@@ -134,6 +176,7 @@ class Recorder(Node):
             log_ns = stamp.sec * 1_000_000_000 + stamp.nanosec if stamp else 0
         else:
             log_ns = stamp_of(cdr, msgtype)
+        self.counts[topic] += 1
         self.bag.write_raw(topic, msgtype, log_ns, bytes(cdr))
 
 

@@ -179,3 +179,46 @@ class StepBarrier:
         self._last_done = stamp_ns
         self.counters.completed += 1
         return Step(stamp_ns, inputs, missing)
+
+
+#: wall seconds a lockstep step may stay unanswered before the plant sends it again
+RESEND_AFTER_S = 0.25
+
+
+class AnswerCache:
+    """A stage's answer to its last completed step, sent again when that step comes again.
+
+    The control topics are volatile (docs/design.md §2): a step published before DDS has
+    matched a reader is lost to that reader, and in lockstep the ring would stall on it
+    until a timeout changed the run. So the plant re-sends a step that stays unanswered for
+    :data:`RESEND_AFTER_S`, and each stage answers a repeat of its last completed step with
+    the very messages it sent for it: whichever hop lost the step, the step then completes,
+    with the values it would have had. Older repeats are ignored.
+
+    >>> cache = AnswerCache()
+    >>> cache.repeat(5)
+    ()
+    >>> cache.store(5, "force_5", "estimate_5")
+    >>> cache.repeat(5), cache.answered(4), cache.answered(6), cache.resent
+    (('force_5', 'estimate_5'), True, False, 1)
+    """
+
+    def __init__(self) -> None:
+        self.stamp_ns: int | None = None
+        self.messages: tuple[Any, ...] = ()
+        self.resent = 0  # repeats answered again
+
+    def store(self, stamp_ns: int, *messages: Any) -> None:
+        """Keep the messages that answered step ``stamp_ns`` (the newest step answered)."""
+        self.stamp_ns, self.messages = stamp_ns, messages
+
+    def answered(self, stamp_ns: int) -> bool:
+        """Whether step ``stamp_ns`` is already answered (a repeat, or older)."""
+        return self.stamp_ns is not None and stamp_ns <= self.stamp_ns
+
+    def repeat(self, stamp_ns: int) -> tuple[Any, ...]:
+        """The messages to send again for a repeat of the last step; none for other steps."""
+        if self.stamp_ns is None or stamp_ns != self.stamp_ns:
+            return ()
+        self.resent += 1
+        return self.messages

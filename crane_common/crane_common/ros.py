@@ -28,15 +28,20 @@ from crane_common.params import ParamSpec
 
 T = TypeVar("T")
 
-# Control-path topics. RELIABLE: every step matters and a stage waits for it in lockstep.
-# TRANSIENT_LOCAL: DDS matches a publisher to each subscriber a little after the graph shows
-# both, and a step published in between would be lost; with a short history a late-matched
-# stage still gets it (older history is recognized by its stamp and dropped as late).
+# Control-path topics (states, sway, references, forces, /clock): a reliable, volatile
+# stream, ROS's default apart from the depth, so that a default-QoS subscriber (`ros2 topic
+# echo`, a user's node) matches and sees the current step, never a replay of old ones (a
+# TRANSIENT_LOCAL writer made the CLI copy its durability and print messages up to 10 s
+# old). RELIABLE: every step matters and a stage waits for it in lockstep. What
+# TRANSIENT_LOCAL used to cover, a step published before DDS had matched a reader, lockstep
+# covers by other means (docs/design.md §2): the plant re-sends a step that stays unanswered
+# and each stage re-sends its answer to a repeated step; the recorder reports when DDS has
+# matched every topic, and the scenario clock starts only then.
 # Depth 100 for subscriptions: a stage keeps at most that many unread steps.
 CONTROL_QOS = QoSProfile(
     depth=100,
     reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+    durability=DurabilityPolicy.VOLATILE,
 )
 
 # The control-path publishers keep a deeper history. A reliable reader that falls behind by
@@ -44,6 +49,7 @@ CONTROL_QOS = QoSProfile(
 # reader has not acknowledged it), and the recorder (and a user's tools) are outside the
 # lockstep ring, which runs at ~450 steps/s. Measured on paper-000: a recorder stopped for
 # 1 s lost ~280 of every topic's 3001 messages with a history of 100, none with 1000 (2 s).
+# Volatile, this history serves only readers already matched (resends), not late joiners.
 CONTROL_PUB_QOS = QoSProfile(
     depth=1000,
     reliability=CONTROL_QOS.reliability,
@@ -55,8 +61,7 @@ CONTROL_PUB_QOS = QoSProfile(
 # TRANSIENT_LOCAL subscription refuses (incompatible durability; only the node's log said
 # why). Volatile also means a stage that joins late never acts on a stale, latched command.
 # RELIABLE: the lockstep player sends one per step and each is waited for; bringup starts
-# the clock only once DDS has matched the player's joystick writer to every such reader
-# (the TRANSIENT_LOCAL of the other control topics covers that gap for them).
+# the clock only once DDS has matched the player's joystick writer to every such reader.
 COMMAND_QOS = QoSProfile(
     depth=100,
     reliability=ReliabilityPolicy.RELIABLE,
@@ -261,15 +266,17 @@ class WriterGuard:
     is refused (the stage takes a refused command as no command, so the crane stops rather
     than follow someone it cannot tell from its own source). Two views decide:
 
-    - the graph's names of the topic's publishers, refreshed by :meth:`refresh` (a few ms
-      behind DDS; it names the intruder);
-    - DDS's own count of writers matched to this subscription, read with every message: it
-      counts a new writer before any of its data arrives, so a writer beyond ``max_writers``
-      is refused even before the graph names it.
+    - DDS's own count of writers matched to this subscription, read with every message: a
+      new writer is counted before any of its data arrives, and a change of the count
+      re-reads the graph there and then; a writer beyond ``max_writers`` is refused even
+      if the graph cannot name it yet;
+    - the graph's names of the topic's publishers (re-read on a count change and by
+      :meth:`refresh` on a timer), which name the intruder. A writer whose node the graph
+      does not know yet counts as foreign.
 
-    A foreign writer alone on the topic (its stage absent) is refused once the graph shows
-    it; a legitimate stage that the graph does not show yet is not refused (the count is
-    within ``max_writers``), so start-up is not disturbed.
+    So an intruder is refused from its first message on. The stages' own writers are in
+    the graph long before a run starts (bringup waits for them), so start-up is not
+    disturbed.
     """
 
     def __init__(
@@ -282,9 +289,11 @@ class WriterGuard:
         self.max_writers = max_writers
         self.foreign: list[str] = []
         self.refused = 0
+        self._matched: int | None = None  # DDS's count when the graph was last read
 
     def refresh(self) -> list[str]:
         """Re-read the graph; return the untrusted publishers (logged when they change)."""
+        self._matched = self._subscription.get_publisher_count()
         foreign = [n for n in publisher_names(self._node, self.topic) if n not in self.trusted]
         if foreign and foreign != self.foreign:
             self._node.get_logger().error(
@@ -297,7 +306,10 @@ class WriterGuard:
 
     def accepts(self) -> bool:
         """Whether the message just received may be acted on; counts it when not."""
-        if self.foreign or self._subscription.get_publisher_count() > self.max_writers:
+        matched = self._subscription.get_publisher_count()
+        if matched != self._matched:
+            self.refresh()  # a writer came or went since the graph was read
+        if self.foreign or matched > self.max_writers:
             self.refused += 1
             return False
         return True

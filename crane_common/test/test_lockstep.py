@@ -1,6 +1,6 @@
 import pytest
 
-from crane_common.lockstep import StepBarrier
+from crane_common.lockstep import AnswerCache, StepBarrier
 
 
 def test_step_completes_only_when_every_required_input_has_its_stamp():
@@ -135,3 +135,15 @@ def test_the_first_steps_wait_longer_but_not_forever():
     barrier.open(3, now_s=100.0)  # two steps done: the plain timeout from now on
     assert barrier.expire(now_s=100.4) == []
     assert [s.stamp_ns for s in barrier.expire(now_s=100.6)] == [3]
+
+
+def test_an_answer_cache_repeats_only_the_last_answered_step():
+    cache = AnswerCache()
+    assert not cache.answered(0) and cache.repeat(0) == ()
+    cache.store(10, "force_10", "estimate_10")
+    assert cache.answered(10) and cache.answered(9) and not cache.answered(11)
+    assert cache.repeat(10) == ("force_10", "estimate_10")
+    assert cache.repeat(9) == ()  # older than the last answer: nothing to send
+    cache.store(20, "force_20")
+    assert cache.repeat(20) == ("force_20",) and cache.repeat(10) == ()
+    assert cache.resent == 2

@@ -23,7 +23,7 @@ from action_msgs.srv import CancelGoal
 from rclpy.node import Node
 
 from crane_common import crane as crane_desc
-from crane_common.lockstep import StepBarrier
+from crane_common.lockstep import AnswerCache, StepBarrier
 from crane_common.ros import (
     CONTROL_PUB_QOS,
     CONTROL_QOS,
@@ -88,6 +88,7 @@ class DriveNode(Node):
         values = self._gate.values
         required = {"state", "sway", "shaper", "trajectory"} if values["lockstep"] else {"state"}
         self._barrier = StepBarrier(required, values["lockstep_timeout"])
+        self._answers = AnswerCache()
         self._pub = self.create_publisher(DriveForce, "drive_force", CONTROL_PUB_QOS)
         self._estimate_pub = self.create_publisher(
             SwayAngle, "sway_angle_estimate", CONTROL_PUB_QOS
@@ -128,7 +129,13 @@ class DriveNode(Node):
             guard.refresh()
         self._answer(self._barrier.expire(wall_now()))
 
+    def _repeated(self, msg: Any) -> bool:
+        """In lockstep, an input of a step already answered: a re-sent step (AnswerCache)."""
+        return self._gate.values["lockstep"] and self._answers.answered(stamp_ns(msg.header.stamp))
+
     def _on_reference(self, name: str, msg: VelocityReference) -> None:
+        if self._repeated(msg):
+            return
         # A refused reference never reaches the bridge: to it the source falls silent, goes
         # stale after command_timeout and the watchdog (or the other source) takes over. In
         # lockstep the step still goes on.
@@ -137,11 +144,17 @@ class DriveNode(Node):
         self._answer(self._barrier.offer(name, stamp_ns(msg.header.stamp), msg, wall_now()))
 
     def _on_sway(self, msg: SwayAngle) -> None:
+        if self._repeated(msg):
+            return
         if not self._gate.values["lockstep"]:
             self.bridge.on_sway(to_reading(msg))  # real time: the newest reading
         self._answer(self._barrier.offer("sway", stamp_ns(msg.header.stamp), msg, wall_now()))
 
     def _on_state(self, msg: TrolleyState) -> None:
+        if self._repeated(msg):
+            for publisher, again in self._answers.repeat(stamp_ns(msg.header.stamp)):
+                publisher.publish(again)  # the plant sent this step again
+            return
         self._answer(self._barrier.offer("state", stamp_ns(msg.header.stamp), msg, wall_now()))
 
     def _answer(self, steps) -> None:
@@ -164,6 +177,8 @@ class DriveNode(Node):
             estimate = estimate_message(cmd, state.header.stamp, state.header.frame_id)
             if estimate is not None:
                 self._estimate_pub.publish(estimate)
+            sent = [(self._pub, out)] + ([(self._estimate_pub, estimate)] if estimate else [])
+            self._answers.store(step.stamp_ns, *sent)
             if "abort_move" in cmd.events:
                 self._abort_move()
             for event in cmd.events:
@@ -193,6 +208,7 @@ class DriveNode(Node):
         values.update(self.bridge.sway_counters())
         values["sway_control_mode"] = self.bridge.params.sway_mode.value
         values["cancel_requests"] = self.cancel_requests
+        values["answers_resent"] = self._answers.resent
         lockstep, lost = barrier_report(self._barrier)
         values.update(lockstep)
         cmd = self.last_command

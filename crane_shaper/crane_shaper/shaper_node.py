@@ -19,7 +19,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import Joy
 
 from crane_common import crane as crane_desc
-from crane_common.lockstep import StepBarrier
+from crane_common.lockstep import AnswerCache, StepBarrier
 from crane_common.ros import (
     COMMAND_QOS,
     CONTROL_PUB_QOS,
@@ -68,6 +68,7 @@ class ShaperNode(Node):
         self._lockstep = values["lockstep"]
         required = {"state", "joystick"} if self._lockstep else {"state"}
         self._barrier = StepBarrier(required, values["lockstep_timeout"])
+        self._answers = AnswerCache()
         self._pub = self.create_publisher(
             VelocityReference, "shaper/velocity_reference", CONTROL_PUB_QOS
         )
@@ -150,7 +151,12 @@ class ShaperNode(Node):
         self._take_guarded(self._joy_guard, map_joy(msg, self._gate.values))
 
     def _on_state(self, msg: TrolleyState) -> None:
-        self._answer(self._barrier.offer("state", stamp_ns(msg.header.stamp), msg, wall_now()))
+        stamp = stamp_ns(msg.header.stamp)
+        if self._lockstep and self._answers.answered(stamp):
+            for again in self._answers.repeat(stamp):  # the plant sent this step again
+                self._pub.publish(again)
+            return
+        self._answer(self._barrier.offer("state", stamp, msg, wall_now()))
 
     def _on_watch(self) -> None:
         self._joystick_guard.refresh()
@@ -182,6 +188,7 @@ class ShaperNode(Node):
             msg.header.stamp = state.header.stamp
             msg.header.frame_id = state.header.frame_id
             self._pub.publish(msg)
+            self._answers.store(step.stamp_ns, msg)
 
     def _report(self):
         c = self.stage.counters
@@ -191,6 +198,7 @@ class ShaperNode(Node):
             "accepted": c.accepted,
             "timeouts": c.timeouts,
             **lockstep,
+            "answers_resent": self._answers.resent,
             **{f"rejected_{k}": v for k, v in sorted(c.rejected.items())},
         }
         sources = self._check_operator_sources()

@@ -212,6 +212,27 @@ def test_in_lockstep_a_step_takes_its_own_joystick_even_if_the_next_came_first(r
     assert second.trolley_acceleration == pytest.approx(A_MAX)  # step 1 takes its own
 
 
+def test_in_lockstep_a_repeated_step_gets_the_same_answer_again(rig):
+    """The plant sends a step again when it stays unanswered (a reader may have missed it):
+    the shaper answers a repeat of its last step with the very reference it sent, and does
+    not step its shaper again (which would change the run)."""
+    r = rig(**{"shaper.kind": "zv"}, lockstep=True, joystick_timeout=30.0)
+    for k in range(3):
+        msg = JoystickCommand(trolley=1.0, enable=True)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = ns_to_sec_nsec(k * 10_000_000)
+        r.cmd_pub.publish(msg)
+    answered = r.steps(2)  # steps 0 and 1
+    r.k -= 1  # step 1 again
+    [again] = r.steps(1)
+    assert again == answered[-1]  # the same message, stamp and values
+    assert r.shaper._answers.resent == 1
+    [third] = r.steps(1)  # step 2: new, shaped on from step 1 (not from a second step 1)
+    assert third.header.stamp.nanosec == 20_000_000
+    assert third.trolley_velocity == pytest.approx(
+        answered[-1].trolley_velocity + answered[-1].trolley_acceleration * DT
+    )
+
+
 def test_a_default_qos_publisher_drives_the_shaper(rig):
     """What ``ros2 topic pub /crane/joystick ...`` and joystick bridges make: reliable,
     volatile, depth 10. It matched nothing while the subscription was TRANSIENT_LOCAL."""

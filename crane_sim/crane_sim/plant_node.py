@@ -40,7 +40,7 @@ from rosgraph_msgs.msg import Clock
 from visualization_msgs.msg import Marker, MarkerArray
 
 from crane_common import crane as crane_desc
-from crane_common.lockstep import StepBarrier
+from crane_common.lockstep import RESEND_AFTER_S, StepBarrier
 from crane_common.ros import (
     CONTROL_PUB_QOS,
     CONTROL_QOS,
@@ -94,6 +94,11 @@ class PlantNode(Node):
         self._marker_pub = self.create_publisher(MarkerArray, "markers", 1)
         self.create_subscription(DriveForce, "drive_force", self._on_force, CONTROL_QOS)
         self._published_ns: int | None = None  # stamp of the step awaiting its force
+        self._published_wall = 0.0  # when it was last sent [s, wall]
+        self._step_messages: tuple = ()  # (sway, state, true sway) of that step, to re-send
+        self._answered_ns: int | None = None  # the last step its force answered
+        self.resent_steps = 0  # lockstep: steps sent again, unanswered for RESEND_AFTER_S
+        self.repeated_forces = 0  # forces for a step already answered (answers to a re-send)
         period = 1.0 / values["publish_rate"]
         self._rt_timer = wall_timer(self, period / values["real_time_factor"], self._on_rt_tick)
         self._lockstep_timer = wall_timer(self, WATCH_PERIOD_S, self._on_lockstep_watch)
@@ -173,10 +178,14 @@ class PlantNode(Node):
         if self._mode != "lockstep":
             return
         stamp = stamp_ns(msg.header.stamp)
+        if stamp == self._answered_ns:
+            self.repeated_forces += 1  # the drive answered a re-sent step it had answered
+            return
         if "force" in self._barrier.lost and stamp != self._published_ns:
             return  # a drive coming back answers an old step; lockstep resumes on the current
         # A rejected force still answers its step: the plant holds the last valid force.
         for _step in self._barrier.offer("force", stamp, msg, wall_now()):
+            self._answered_ns = stamp
             if self._holding:
                 self._held = True  # answered: taken when no longer holding
                 continue
@@ -197,6 +206,16 @@ class PlantNode(Node):
         if "force" in self._barrier.lost:
             for _ in range(max(1, round(FREE_RUN_FACTOR * WATCH_PERIOD_S / self._dt_control))):
                 self._advance_and_publish()
+        elif wall_now() - self._published_wall >= RESEND_AFTER_S:
+            # Unanswered this long: a reader DDS had not matched yet may have missed it (the
+            # control topics are volatile). The same messages again; a stage that answered
+            # it already answers again with its own (crane_common.lockstep.AnswerCache).
+            for publisher, msg in zip(
+                (self._sway_pub, self._state_pub, self._true_pub), self._step_messages, strict=True
+            ):
+                publisher.publish(msg)
+            self.resent_steps += 1
+            self._published_wall = wall_now()
 
     def _on_rt_tick(self) -> None:
         if self._mode == "real_time" and not self._holding:
@@ -265,8 +284,11 @@ class PlantNode(Node):
         state, sway = output_messages(out, clock.clock, self._frame)
         self._sway_pub.publish(sway)  # first: a real-time drive answers on the state
         self._state_pub.publish(state)
-        self._true_pub.publish(true_sway_message(self._plant.true_sway(), clock.clock, self._frame))
+        true_sway = true_sway_message(self._plant.true_sway(), clock.clock, self._frame)
+        self._true_pub.publish(true_sway)
         self._published_ns = ns
+        self._published_wall = wall_now()
+        self._step_messages = (sway, state, true_sway)
         if self._mode == "lockstep":
             self._barrier.open(ns, wall_now())
         if self.steps % max(1, round(0.1 / self._dt_control)) == 0:
@@ -310,6 +332,8 @@ class PlantNode(Node):
             "drive_lost_events": self.drive_lost_events,
             "late_steps": self.late_steps,
             "forces_received": self.forces_received,
+            "resent_steps": self.resent_steps,
+            "repeated_forces": self.repeated_forces,
             **{f"rejected_{k}": v for k, v in sorted(self.rejected.items())},
         }
 

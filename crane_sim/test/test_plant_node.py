@@ -31,11 +31,19 @@ _KEEP_ALL = QoSProfile(
 
 
 class Driver(Node):
-    """Answers every state with a force stamped like it: +20 kN for 1 s, then nothing."""
+    """Answers every state with a force stamped like it: +20 kN for 1 s, then nothing.
 
-    def __init__(self, context, force_of_step=None) -> None:
+    As a stage does, it answers a repeat of the step it answered last with the same force
+    (the plant re-sends a step left unanswered); ``drop`` makes it miss the first arrivals
+    of some steps, as a reader not yet matched by DDS would.
+    """
+
+    def __init__(self, context, force_of_step=None, drop: dict[int, int] | None = None) -> None:
         super().__init__("driver", namespace="crane", context=context)
         self.states: list[TrolleyState] = []
+        self.arrivals: dict[int, int] = {}  # per step index, how many times its state came
+        self._drop = dict(drop or {})
+        self._last_force: DriveForce | None = None
         self.sways: list[SwayAngle] = []
         self.force_of_step = force_of_step or (lambda k: 20_000.0 if k < 100 else 0.0)
         self.pub = self.create_publisher(DriveForce, "drive_force", CONTROL_QOS)
@@ -47,22 +55,31 @@ class Driver(Node):
         )
 
     def _on_state(self, msg: TrolleyState) -> None:
-        k = len(self.states)
+        k = round(stamp_ns(msg.header.stamp) / 10_000_000)
+        self.arrivals[k] = self.arrivals.get(k, 0) + 1
+        if self._drop.get(k, 0) > 0:
+            self._drop[k] -= 1
+            return  # lost to this reader
+        if self.states and msg.header.stamp == self.states[-1].header.stamp:
+            if self._last_force is not None:
+                self.pub.publish(self._last_force)  # a re-sent step: the same answer
+            return
         self.states.append(msg)
-        value = self.force_of_step(k)
+        value = self.force_of_step(len(self.states) - 1)
         if value is None:
             return  # the drive is gone
         force = DriveForce(trolley=value)
         force.header.stamp = msg.header.stamp
         self.pub.publish(force)
+        self._last_force = force
 
 
-def _run_lockstep(context, spin_until, steps: int, force_of_step=None, **params):
+def _run_lockstep(context, spin_until, steps: int, force_of_step=None, drop=None, **params):
     overrides = [Parameter("paused", value=True)] + [
         Parameter(k, value=v) for k, v in params.items()
     ]
     plant = PlantNode(context=context, parameter_overrides=overrides)
-    driver = Driver(context, force_of_step)
+    driver = Driver(context, force_of_step, drop)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(plant)
     executor.add_node(driver)
@@ -77,6 +94,7 @@ def _run_lockstep(context, spin_until, steps: int, force_of_step=None, **params)
         plant.destroy_node()
         driver.destroy_node()
     counters["clocks"] = sorted(set(driver.clocks))
+    counters["arrivals"] = driver.arrivals
     return driver.states[:steps], driver.sways[:steps], counters
 
 
@@ -106,6 +124,23 @@ def test_lockstep_runs_are_identical_and_advance_one_period_per_force(ros_contex
     assert first[-1].trolley_position > 0.3
     # The load swings against the push (angle negative at first: load lags behind).
     assert min(s.trolley_angle for s in sway1[:100]) < -0.005
+
+
+def test_a_step_left_unanswered_is_sent_again_and_the_run_is_unchanged(ros_context, spin_until):
+    """The control topics are volatile, so a reader that DDS had not matched yet misses a
+    step, and the ring would wait for a timeout (which changes the run). The plant sends a
+    step again once it stays unanswered for RESEND_AFTER_S: the same message, and the run is
+    the one without losses."""
+    from crane_common.lockstep import RESEND_AFTER_S
+
+    plain, _, c0 = _run_lockstep(ros_context, spin_until, 40)
+    lossy, _, c1 = _run_lockstep(ros_context, spin_until, 40, drop={0: 1, 5: 2})
+    assert [_key(s) for s in lossy] == [_key(s) for s in plain]
+    # (more re-sends than the drops only if this machine stalls a step for RESEND_AFTER_S)
+    assert c1["arrivals"][0] >= 2 and c1["arrivals"][5] >= 3
+    assert c1["resent_steps"] >= 3 > c0["resent_steps"]
+    assert c1["lockstep_timeouts"] == 0
+    assert 0.1 < RESEND_AFTER_S < 1.0  # well inside the drive's 1 s lockstep_timeout
 
 
 def test_lockstep_plant_holds_at_pause_at_and_when_paused(ros_context, spin_until):
@@ -221,3 +256,42 @@ def test_real_time_counts_the_steps_whose_force_missed_the_next_tick(ros_context
     assert counters["forces_received"] == 20
     assert counters["late_steps"] >= 60 - 20 - 1
     assert counters["lockstep_timeouts"] == 0  # real time: no barrier waits
+
+
+def test_a_default_qos_subscriber_gets_the_current_state_not_old_ones(ros_context, spin_until):
+    """What ``ros2 topic echo`` and a user's node do: ROS's default QoS (depth 10), or the
+    publisher's own (the CLI copies it). The first state such a late subscriber gets is the
+    plant's current step, not a replay of old ones (a TRANSIENT_LOCAL writer with its
+    1000-deep history gave it states 10 s old)."""
+    from rclpy.qos import DurabilityPolicy
+
+    overrides = [Parameter("clock_mode", value="real_time"), Parameter("paused", value=False)]
+    plant = PlantNode(context=ros_context, parameter_overrides=overrides)
+    driver = Driver(ros_context, lambda k: 0.0)
+    user = Node("echo", context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    for node in (plant, driver, user):
+        executor.add_node(node)
+    try:
+        assert spin_until(executor, lambda: plant.steps >= 150, 30.0)  # 1.5 s of history
+        for topic in ("/crane/trolley_state", "/crane/sway_angle", "/clock"):
+            [info] = user.get_publishers_info_by_topic(topic)
+            assert info.qos_profile.durability == DurabilityPolicy.VOLATILE, topic
+        # as `ros2 topic echo` subscribes: the publisher's reliability and durability
+        [info] = user.get_publishers_info_by_topic("/crane/trolley_state")
+        qos = QoSProfile(
+            depth=10,
+            reliability=info.qos_profile.reliability,
+            durability=info.qos_profile.durability,
+        )
+        got: list[TrolleyState] = []
+        sub = user.create_subscription(TrolleyState, "/crane/trolley_state", got.append, qos)
+        assert spin_until(executor, lambda: sub.get_publisher_count() > 0, 10.0)
+        matched_at_s = plant._plant.time
+        assert spin_until(executor, lambda: len(got) > 0, 5.0)
+        first_s = stamp_ns(got[0].header.stamp) / 1e9
+        assert first_s >= matched_at_s - 0.01 - 1e-9  # within one period of "now"
+    finally:
+        executor.shutdown()
+        for node in (plant, driver, user):
+            node.destroy_node()

@@ -25,7 +25,7 @@ from rclpy.node import Node
 from rclpy.task import Future
 
 from crane_common import crane as crane_desc
-from crane_common.lockstep import StepBarrier
+from crane_common.lockstep import AnswerCache, StepBarrier
 from crane_common.ros import (
     ACTION_SERVICE_QOS,
     COMMAND_QOS,
@@ -70,6 +70,8 @@ class TrajectoryNode(Node):
         values = self._gate.values
         required = {"state", "sway", "joystick"} if values["lockstep"] else {"state", "sway"}
         self._barrier = StepBarrier(required, values["lockstep_timeout"])
+        self._lockstep = values["lockstep"]
+        self._answers = AnswerCache()
         self._pub = self.create_publisher(
             VelocityReference, "trajectory/velocity_reference", CONTROL_PUB_QOS
         )
@@ -162,7 +164,13 @@ class TrajectoryNode(Node):
 
     # --- every step ---------------------------------------------------------------------
     def _offer(self, name: str, msg) -> None:
-        self._answer(self._barrier.offer(name, stamp_ns(msg.header.stamp), msg, wall_now()))
+        stamp = stamp_ns(msg.header.stamp)
+        if self._lockstep and self._answers.answered(stamp):
+            if name == "state":  # the plant sent this step again
+                for again in self._answers.repeat(stamp):
+                    self._pub.publish(again)
+            return
+        self._answer(self._barrier.offer(name, stamp, msg, wall_now()))
 
     def _answer(self, steps) -> None:
         for step in steps:
@@ -192,6 +200,7 @@ class TrajectoryNode(Node):
             msg.header.stamp = st.header.stamp
             msg.header.frame_id = st.header.frame_id
             self._pub.publish(msg)
+            self._answers.store(step.stamp_ns, msg)
             self._steps += 1
             if self._steps % self._feedback_every == 0:
                 self._feedback(s)
@@ -210,7 +219,12 @@ class TrajectoryNode(Node):
 
     def _report(self):
         lockstep, lost = barrier_report(self._barrier)
-        values = {"busy": self.stage.busy, **lockstep, "profile": self.stage.config.profile}
+        values = {
+            "busy": self.stage.busy,
+            **lockstep,
+            "answers_resent": self._answers.resent,
+            "profile": self.stage.config.profile,
+        }
         if lost:
             return WARN, lost, values
         return OK, "moving" if self.stage.busy else "idle", values
