@@ -148,3 +148,21 @@ def test_the_timing_line_warns_exactly_when_the_clock_was_not_kept(
         assert "WARNING" not in text
     else:
         assert "WARNING" in text and warns in text
+
+
+def test_residual_sway_is_the_max_over_the_last_two_seconds_of_either_plane():
+    """A swing 1.5 s before the end is residual (the window is RESIDUAL_WINDOW_S = 2 s, not
+    the last few samples), and a gantry-plane swing counts as much as a trolley-plane one."""
+    zero = np.zeros_like(T)
+    trolley = np.where(np.abs(T - 28.5) < 0.05, 0.05, 0.0)  # 1.5 s before the end
+    gantry = np.where(np.abs(T - 10.0) < 0.05, 0.03, 0.0)  # mid-run, gantry plane only
+    run = RunArrays(T, zero, zero, zero, np.full_like(T, 20.0), trolley, gantry, zero, zero)
+    m = phase_metrics(run, 0.0, 30.0)
+    assert metrics.RESIDUAL_WINDOW_S == pytest.approx(2.0)
+    assert m["residual_sway_rad"] == pytest.approx(0.05)
+    gantry_only = RunArrays(T, zero, zero, zero, np.full_like(T, 20.0), zero, gantry, zero, zero)
+    g = phase_metrics(gantry_only, 0.0, 30.0)
+    assert g["peak_sway_rad"] == pytest.approx(0.03)
+    assert g["settling_time_s"] is not None and g["settling_time_s"] > 10.0
+    late = phase_metrics(gantry_only, 0.0, 11.0)  # the phase ends 1 s after the swing
+    assert late["residual_sway_rad"] == pytest.approx(0.03)

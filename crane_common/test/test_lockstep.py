@@ -147,3 +147,16 @@ def test_an_answer_cache_repeats_only_the_last_answered_step():
     cache.store(20, "force_20")
     assert cache.repeat(20) == ("force_20",) and cache.repeat(10) == ()
     assert cache.resent == 2
+
+
+def test_a_step_gets_its_own_inputs_not_the_newest():
+    """The scenario player sends step k+1's joystick ahead of step k's state: step k must
+    still be answered with the joystick stamped t_k."""
+    barrier = StepBarrier({"state", "joystick"}, timeout_s=1.0, warmup_steps=0)
+    barrier.offer("joystick", 0, "j0", now_s=0.0)
+    barrier.offer("joystick", 1, "j1", now_s=0.0)  # the next step's, ahead
+    [step0] = barrier.offer("state", 0, "s0", now_s=0.0)
+    assert step0.inputs == {"state": "s0", "joystick": "j0"}
+    assert barrier.latest["joystick"] == "j1"
+    [step1] = barrier.offer("state", 1, "s1", now_s=0.0)
+    assert step1.inputs == {"state": "s1", "joystick": "j1"}

@@ -138,6 +138,9 @@ def test_timeout_stop_and_resume_only_on_a_command_sent_after_the_stop() -> None
     arb.on_state(1.0)
     arb.on_reference(Source.SHAPER, _ref(stop_start - 0.001, v=2.0))
     assert arb.decide(stop_start + 0.15).status is DriveStatus.STOPPED
+    # nor one stamped the very instant the stop began: "after" is strict
+    arb.on_reference(Source.SHAPER, _ref(stop_start, v=2.0))
+    assert arb.decide(stop_start + 0.15).status is DriveStatus.STOPPED
     # an explicitly disabled command does not resume either
     arb.on_state(1.01)
     arb.on_reference(Source.SHAPER, _ref(1.01, enabled=False))

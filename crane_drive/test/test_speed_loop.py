@@ -59,6 +59,20 @@ def test_back_calculation_prevents_windup() -> None:
     assert with_aw < 0.02
 
 
+def test_back_calculation_also_tracks_the_force_rate_limit() -> None:
+    """The integrator is driven by the force actually applied after the *rate* limit too, not
+    only the force limit: with 20 kN/s and a force limit out of reach, a 1 m/s step
+    overshoots by about 0.66 m/s; tracking only the force limit, by about 10 m/s."""
+    p = AxisParams(force_max_n=1e7, force_rate_max_n_s=20_000.0, feedforward=False)
+    state, v, dt, peak = AxisState(), 0.0, 0.01, 0.0
+    for _ in range(6000):
+        force, state = speed_loop_step(p, state, 1.0, 0.0, v, dt)
+        v += force / p.total_mass_kg * dt
+        peak = max(peak, v)
+    assert peak - 1.0 < 1.0
+    assert v == pytest.approx(1.0, abs=0.05)  # and it settles
+
+
 def _closed_loop_matrix(p: AxisParams, rope: float) -> np.ndarray:
     """Linearized trolley + pendulum (paper 000, eqs. 13-14) under the continuous PI.
 

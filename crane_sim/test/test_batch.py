@@ -9,7 +9,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from crane_sim.batch import VECTOR_FIELDS, BatchOutput, CraneBatch
-from crane_sim.dynamics import IA, IB, IL, IWA, IWB
+from crane_sim.dynamics import IA, IB, IL, IVY, IWA, IWB, IY
 from crane_sim.model import CraneParams, CranePlant
 
 OUTPUT_FIELDS = [f.name for f in dataclasses.fields(BatchOutput) if f.name != "time"]
@@ -96,6 +96,19 @@ def test_batch_equals_scalar_planar_fast_path():
     batch, plants, bo, outs = _run_both(base, per, states, inputs, 0.01)
     assert_allclose(batch.state, [pl.state for pl in plants], rtol=1e-11, atol=1e-11)
     assert np.all(batch.state[:, IB] == 0.0)
+
+
+def test_a_gantry_coasting_with_no_gantry_force_moves_in_the_batch_too():
+    """Zero gantry force is not a still gantry: one that coasts at 1 m/s (a scenario's
+    initial speed) must not take the planar fast path, which would freeze it at y = 0."""
+    base = CraneParams(gantry_friction=0.0)
+    states = np.zeros((2, 10))
+    states[:, IL] = [10.0, 20.0]
+    states[:, IVY] = 1.0  # [m/s]
+    inputs = [(1e4, 0.0, 0.0)] * 100  # 1 s, trolley pushed, gantry force exactly 0.0
+    batch, plants, _bo, _outs = _run_both(base, {}, states, inputs, 0.01)
+    assert_allclose(batch.state, [pl.state for pl in plants], rtol=1e-11, atol=1e-11)
+    assert_allclose(batch.state[:, IY], 1.0, rtol=1e-3)  # it travelled its 1 m
 
 
 def test_batch_hoisting_without_limits_and_friction():

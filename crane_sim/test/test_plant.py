@@ -145,6 +145,32 @@ def test_rope_floor_keeps_model_defined_without_limits():
     assert all(math.isfinite(v) for v in plant.state)
 
 
+def test_a_rope_stop_keeps_the_horizontal_momentum():
+    """The winch stopped hard at the rope floor is an impulse along the rope, internal to
+    trolley and load: with no horizontal force on them the horizontal momentum
+    P = (M + m) vx + m (L' sin a + L a' cos a) is kept through the stop. Setting L' = 0
+    without the impulse changes P by about m L' sin a (here -52 kN s); the stop's snap of
+    L onto the floor (the step overshot it) leaves a small rest (-0.7 kN s)."""
+    p = CraneParams(rope_length=2.0, sway_damping_ratio=0.0, trolley_friction=0.0)
+    plant = CranePlant(p, trolley_angle=0.3)
+
+    def momentum() -> float:
+        _x, _y, a, _b, rope, vx, _vy, wa, _wb, ld = plant.state
+        load_vx = vx + ld * math.sin(a) + rope * wa * math.cos(a)
+        return p.trolley_mass * vx + p.payload_mass * load_vx
+
+    start = momentum()
+    for _ in range(600):
+        before, rate, angle = momentum(), plant.state[ILD], plant.state[IA]
+        plant.advance(0.0, 0.0, -2.0, 0.01)  # hoist up hard into the floor
+        if plant.rope_limit_stops:
+            break
+        assert momentum() == pytest.approx(start, abs=1e-6 * p.payload_mass)  # free flight
+    scale = abs(p.payload_mass * rate * math.sin(angle))  # what the impulse must make up
+    assert abs(rate) > 1.0 and scale > 10_000.0  # a real impact, not a braked stop
+    assert abs(momentum() - before) < 0.05 * scale
+
+
 # ------------------------------------------------------------------ end stops
 
 
