@@ -155,7 +155,7 @@ def run_graph(
     from rclpy.signals import SignalHandlerOptions
 
     from crane_bringup.player import ScenarioPlayer
-    from crane_common.ros import make_executor
+    from crane_common.ros import make_executor, profiled
 
     run_params = graph.write_run_params(work / f"{scenario.name}.params.yaml", scenario, lockstep)
     files = [paths.default_params_file(), *([user_params] if user_params else []), run_params]
@@ -258,11 +258,12 @@ def run_graph(
                 "node); Ctrl-C ends the session",
                 flush=True,
             )
-        failure = spin_until(
-            lambda: player.done or (interactive and stop_flag.is_set()),
-            budget,
-            "running the scenario",
-        )
+        with profiled("scenario_player"):  # the player is in the lockstep ring
+            failure = spin_until(
+                lambda: player.done or (interactive and stop_flag.is_set()),
+                budget,
+                "running the scenario",
+            )
         stepping_s = time.monotonic() - stepping_from
         if interactive and stop_flag.is_set():
             stop_flag.clear()  # the session's end; a second Ctrl-C interrupts the finishing

@@ -33,6 +33,7 @@ from crane_common.ros import (
     WATCH_PERIOD_S,
     Diagnostics,
     make_executor,
+    profiled,
     signals_deferred,
     spin_until_stopped,
     stop_on_signals,
@@ -219,7 +220,8 @@ def main(argv: list[str] | None = None) -> int:
         # (paper-001 recorded: 1.16-1.38x real time against 1.53-1.57x, side by side).
         executor = make_executor("events")
         executor.add_node(node)
-        spin_until_stopped(executor, stop)
+        with profiled("recorder"):
+            spin_until_stopped(executor, stop)
         _drain(executor, node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

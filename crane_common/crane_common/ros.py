@@ -396,6 +396,33 @@ def signals_deferred() -> Iterator[None]:
         signal.pthread_sigmask(signal.SIG_UNBLOCK, held)
 
 
+#: set to a directory, every crane process writes a cProfile of its spin there on exit
+#: (``<node name>.prof``; bench/bench_profile.py reads them)
+PROFILE_DIR_ENV = "CRANE_PROFILE_DIR"
+
+
+@contextlib.contextmanager
+def profiled(name: str) -> Iterator[None]:
+    """Profile the block with cProfile into ``$CRANE_PROFILE_DIR/<name>.prof``, if set."""
+    import os
+
+    out = os.environ.get(PROFILE_DIR_ENV)
+    if not out:
+        yield
+        return
+    import cProfile
+    from pathlib import Path
+
+    profiler = cProfile.Profile()
+    profiler.enable()
+    try:
+        yield
+    finally:
+        profiler.disable()
+        Path(out).mkdir(parents=True, exist_ok=True)
+        profiler.dump_stats(str(Path(out) / f"{name}.prof"))
+
+
 def run(
     node_factory: Callable[[], Node], args: list[str] | None = None, executor_kind: str = ""
 ) -> None:
@@ -417,7 +444,8 @@ def run(
         )
         executor = make_executor(kind)
         executor.add_node(node)
-        spin_until_stopped(executor, stop)
+        with profiled(node.get_name()):
+            spin_until_stopped(executor, stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

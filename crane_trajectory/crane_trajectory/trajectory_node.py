@@ -21,8 +21,8 @@ import math
 from typing import Any
 
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
-from rclpy.task import Future
 
 from crane_common import crane as crane_desc
 from crane_common.lockstep import AnswerCache, StepBarrier
@@ -61,8 +61,8 @@ class TrajectoryNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("trajectory", namespace="crane", **kwargs)
         self.stage: TrajectoryStage | None = None
-        self._handles: dict[bytes, Any] = {}
-        self._done: dict[bytes, Future] = {}
+        self._handles: dict[bytes, Any] = {}  # the goals the stage has, by goal id
+        self._outcomes: dict[bytes, Any] = {}  # their outcomes, until the result is sent
         self._last_state: StepState | None = None
         self._gate = ValidatedParameters(
             self, crane_desc.SPECS + NODE_SPECS, self._build, self._commit
@@ -121,23 +121,28 @@ class TrajectoryNode(Node):
         # the client can answer the next step.
         key = bytes(goal_handle.goal_id.uuid)
         self._handles[key] = goal_handle
-        self._done[key] = Future()
         g = goal_handle.request
         self.stage.request(
             key, Goal(*(_axis(v) for v in (g.trolley_position, g.gantry_position, g.rope_length)))
         )
+        # ServerGoalHandle.execute() in two halves: the goal is EXECUTING from now on, but
+        # its execute callback is run only once the stage has the outcome (_deliver). An
+        # execute coroutine that awaits the outcome is re-run by rclpy (Jazzy) on every spin,
+        # which kept a core busy for the whole of every move (bench/bench_profile.py: 118
+        # spins a step; the trajectory node at ~100 % CPU while a goal ran).
+        goal_handle._update_state(_rclpy.GoalEvent.EXECUTE)
         self._deliver()
-        goal_handle.execute()
 
     def _on_cancel(self, goal_handle) -> CancelResponse:
         self.stage.cancel(bytes(goal_handle.goal_id.uuid))
         self._deliver()
         return CancelResponse.ACCEPT
 
-    async def _execute(self, goal_handle) -> MoveTo.Result:
+    def _execute(self, goal_handle) -> MoveTo.Result:
+        """The execute callback, run once the outcome is known: ends the goal, no waiting."""
         key = bytes(goal_handle.goal_id.uuid)
-        outcome = await self._done[key]
-        del self._done[key], self._handles[key]
+        outcome = self._outcomes.pop(key)
+        del self._handles[key]
         result = MoveTo.Result(
             success=outcome.status == "succeeded",
             message=outcome.message,
@@ -153,14 +158,16 @@ class TrajectoryNode(Node):
         return result
 
     def _deliver(self) -> None:
-        """Hand every outcome the stage produced to its waiting execute coroutine."""
+        """Hand every outcome the stage produced to the action server, to end its goal."""
         while self.stage.outcomes:
             outcome = self.stage.outcomes.pop(0)
-            future = self._done.get(outcome.goal_id)
-            if future is not None and not future.done():
-                future.set_result(outcome)
-                if outcome.status != "succeeded":
-                    self.get_logger().info(f"move {outcome.status}: {outcome.message}")
+            handle = self._handles.get(outcome.goal_id)
+            if handle is None or outcome.goal_id in self._outcomes:
+                continue
+            self._outcomes[outcome.goal_id] = outcome
+            self._server.notify_execute(handle, self._execute)  # execute()'s second half
+            if outcome.status != "succeeded":
+                self.get_logger().info(f"move {outcome.status}: {outcome.message}")
 
     # --- every step ---------------------------------------------------------------------
     def _offer(self, name: str, msg) -> None:
@@ -208,7 +215,7 @@ class TrajectoryNode(Node):
 
     def _feedback(self, s: StepState) -> None:
         for key, handle in self._handles.items():
-            if key in self._done and not self._done[key].done() and handle.is_active:
+            if key not in self._outcomes and handle.is_active:
                 handle.publish_feedback(
                     MoveTo.Feedback(
                         progress=self.stage.progress,

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import pytest
+from action_msgs.msg import GoalStatus
 from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -124,7 +125,14 @@ def test_move_arrives_sway_free_with_feedback_and_result(rig):
     # the natural goal: only the trolley given, the gantry and the rope left out (kept)
     handle = r.send(feedback=feedback.append, trolley_position=20.0)
     result_future = handle.get_result_async()
+    for _ in range(100):
+        r.step()
+    # EXECUTING while it moves (the execute callback itself runs only at the end)
+    [server_handle] = r.node_under_test._handles.values()
+    assert server_handle.status == GoalStatus.STATUS_EXECUTING
+    assert r.spin_until(r.executor, lambda: handle.status == GoalStatus.STATUS_EXECUTING, 5.0)
     r.run_until(result_future, 6000)
+    assert handle.status == GoalStatus.STATUS_SUCCEEDED
     result = result_future.result().result
     assert result.success, result.message
     assert abs(r.out.trolley_position - 20.0) < 0.01
