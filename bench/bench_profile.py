@@ -53,8 +53,12 @@ def main() -> int:
             {"function": _where(func), "own_s": tt, "share": tt / total, "calls": nc}
             for func, (_cc, nc, tt, _ct, _callers) in rows[:TOP]
         ]
-        report[prof.stem] = {"cpu_s": total, "us_per_step": 1e6 * total / STEPS, "top": top}
-        lines.append(f"\n{prof.stem}: {total:.2f} s CPU, {1e6 * total / STEPS:.0f} us per step")
+        # cProfile's clock is the wall clock: the spin's time, waiting for messages included
+        report[prof.stem] = {"spin_wall_s": total, "us_per_step": 1e6 * total / STEPS, "top": top}
+        lines.append(
+            f"\n{prof.stem}: {total:.2f} s in its spin (wall, waiting included), "
+            f"{1e6 * total / STEPS:.0f} us per step; own time of the top functions:"
+        )
         lines += [
             f"  {t['share']:6.1%} {t['own_s']:7.3f} s {t['calls']:>8} calls  {t['function']}"
             for t in top

@@ -557,3 +557,21 @@ def test_replay_into_a_recorder_under_load_loses_nothing(paper000, tmp_path, rat
     for topic, messages in want.items():
         assert len(got[topic]) == len(messages), topic
         assert sorted(got[topic]) == sorted(messages), topic
+
+
+def test_the_composed_graph_runs_the_same_steps_in_one_process(paper000, tmp_path):
+    """crane-bringup --composed: the four stages in one process (crane-composed), the same
+    run as the four processes', field for field, with every step recorded once."""
+    from crane_bringup.report import run_from_bag
+
+    root, _ = paper000
+    bag = tmp_path / "composed"
+    args = ("paper-000", "--shaper", "zvd", "--no-compare", "--composed", "--record", str(bag))
+    composed = _run("crane-bringup", *args)
+    assert composed.returncode == 0, composed.stdout + composed.stderr
+    assert re.search(r"clock started \(recorder=\d+ graph=\d+\)", composed.stdout)
+    a, _ = run_from_bag(root / "live")
+    b, _ = run_from_bag(bag)
+    for field in ("t", "trolley_position", "trolley_angle", "trolley_force", "rope_length"):
+        np.testing.assert_array_equal(getattr(a, field), getattr(b, field), err_msg=field)
+    _assert_one_message_per_step(_counts_rosbags(bag))

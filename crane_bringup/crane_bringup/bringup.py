@@ -83,6 +83,8 @@ class RunOutcome:
 CAN_STOP_WITHOUT = {"shaper", "trajectory", "drive"}
 # Processes that only watch (the Foxglove bridge): their death is reported, nothing stops.
 VIEWERS = {"foxglove"}
+# The supervisor's name for the one process of --composed (all four stages)
+COMPOSED = "graph"
 FAULT_STOP_WALL_S = 120.0
 
 
@@ -144,6 +146,7 @@ def run_graph(
     stop_flag: threading.Event,
     interactive: bool = False,
     foxglove_port: int | None = None,
+    composed: bool = False,
 ) -> RunOutcome:
     """Run one scenario on a freshly started graph; always stops every process it started.
 
@@ -198,8 +201,11 @@ def run_graph(
                     str(foxglove_port),
                 ],
             )
-        for node in nodes:
-            sup.start(node.name, [str(bin_dir / node.executable), *ros_args], env)
+        if composed:  # the four stages in one process (crane_bringup.composed)
+            sup.start(COMPOSED, [str(bin_dir / "crane-composed"), *ros_args], env)
+        else:
+            for node in nodes:
+                sup.start(node.name, [str(bin_dir / node.executable), *ros_args], env)
         player = ScenarioPlayer(
             scenario,
             lockstep,
@@ -287,7 +293,7 @@ def run_graph(
         )
     finally:
         # Nodes first, the recorder last so that it has every message the nodes sent.
-        sup.stop([n for n in (*(n.name for n in nodes), *VIEWERS) if n in sup.children])
+        sup.stop([n for n in (*(n.name for n in nodes), COMPOSED, *VIEWERS) if n in sup.children])
         if "recorder" in sup.children:
             sup.stop(["recorder"])
         if player is not None:
@@ -365,6 +371,12 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         "--keep-logs", type=Path, metavar="DIR", help="keep the node logs in this directory"
     )
     p.add_argument(
+        "--composed",
+        action="store_true",
+        help="run the four stages in one process on one executor (crane-composed): faster, "
+        "but a stage that dies takes the others with it",
+    )
+    p.add_argument(
         "--foxglove",
         type=int,
         nargs="?",
@@ -438,6 +450,7 @@ def main(argv: list[str] | None = None) -> int:
                 stop_flag=stop_flag,
                 interactive=args.interactive,
                 foxglove_port=args.foxglove,
+                composed=args.composed,
             )
             wall = time.monotonic() - started
             if outcome.exit_code != EXIT_OK:

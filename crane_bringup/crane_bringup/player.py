@@ -58,6 +58,19 @@ class RunLog:
     goals: list[dict[str, Any]] = field(default_factory=list)
 
 
+# The graph's writers of the control path (topic relative to the namespace, or absolute)
+GRAPH_WRITERS = {
+    "trolley_state": "plant",
+    "sway_angle": "plant",
+    "sway_angle_true": "plant",
+    "/clock": "plant",
+    "drive_force": "drive",
+    "sway_angle_estimate": "drive",
+    "shaper/velocity_reference": "shaper",
+    "trajectory/velocity_reference": "trajectory",
+}
+
+
 class ScenarioPlayer(Node):
     def __init__(
         self,
@@ -108,14 +121,38 @@ class ScenarioPlayer(Node):
         # it is paused at the end (it reports at once on pausing).
         self._plant_status_name = f"{namespace.rstrip('/')}/plant"
         self.plant_counters: dict[str, str] | None = None
-        # The recorder's own count of DDS-matched writers per topic ("matched <topic>").
-        self._recorder_status_name = f"{namespace.rstrip('/')}/recorder"
-        self.recorder_matched: dict[str, int] = {}
+        # Per stage, each of its writers' count of DDS-matched readers ("matched <topic>"
+        # on its /diagnostics status, sent at once when it changes).
+        self._ns = namespace.rstrip("/")
+        self.writer_matched: dict[str, dict[str, int]] = {}
         self.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 10)
         self._sent: dict[int, tuple[MoveTo.Goal, dict[str, Any], float]] = {}
         wall_timer(self, 0.5, self._resend_unanswered_goals)
 
     # --- start ------------------------------------------------------------------------
+    def _unmatched_writers(self, ns: str) -> list[str]:
+        """The graph's writers that DDS has not yet matched to every reader of the graph.
+
+        The control topics are volatile: a message sent before the writer has matched a
+        reader is lost to it (the reader side's own match can come first, so a reader that
+        says it is matched is not enough). Each stage reports its writers' matched counts
+        on /diagnostics; the readers are the graph's own nodes that the graph shows
+        subscribed (a user's tool with an incompatible QoS never holds the start up).
+        """
+        ours = {*GRAPH_WRITERS.values(), "recorder", self.get_name()}
+        missing = []
+        for topic, writer in GRAPH_WRITERS.items():
+            full = topic if topic.startswith("/") else f"{ns}/{topic}"
+            readers = sum(
+                1
+                for i in self.get_subscriptions_info_by_topic(full)
+                if i.node_name in ours and i.node_namespace.rstrip("/") == ns
+            )
+            matched = self.writer_matched.get(writer, {}).get(full, 0)
+            if matched < readers:
+                missing.append(f"{writer}'s {topic} matched by DDS to {matched} of {readers}")
+        return missing
+
     def missing_connections(self) -> list[str]:
         """What the graph still lacks before the scenario clock may start (empty: ready)."""
         ns = self.get_namespace().rstrip("/")
@@ -152,13 +189,7 @@ class ScenarioPlayer(Node):
         if self.record:
             for topic in recorded:
                 subscribers.setdefault(topic, set()).add("recorder")
-            # Volatile topics: what is sent before DDS matched the recorder is not recorded,
-            # so wait for the recorder's own matched counts (it reports them at once).
-            missing += [
-                f"recorder matched to {topic} (by DDS)"
-                for topic in [f"{ns}/{t}" for t in recorded] + ["/clock"]
-                if self.recorder_matched.get(topic, 0) < 1
-            ]
+        missing += self._unmatched_writers(ns)
         for topic, nodes in subscribers.items():
             have = {i.node_name for i in self.get_subscriptions_info_by_topic(f"{ns}/{topic}")}
             missing += [f"{n} subscribed to {topic}" for n in sorted(nodes - have)]
@@ -200,8 +231,9 @@ class ScenarioPlayer(Node):
         for status in msg.status:
             if status.name == self._plant_status_name:
                 self.plant_counters = {kv.key: kv.value for kv in status.values}
-            elif status.name == self._recorder_status_name:
-                self.recorder_matched = {
+            node = status.name.removeprefix(f"{self._ns}/")
+            if node in GRAPH_WRITERS.values():
+                self.writer_matched[node] = {
                     kv.key.removeprefix("matched "): int(kv.value)
                     for kv in status.values
                     if kv.key.startswith("matched ")

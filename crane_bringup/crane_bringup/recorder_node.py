@@ -30,7 +30,6 @@ from crane_common.ros import (
     COMMAND_QOS,
     CONTROL_QOS,
     OK,
-    WATCH_PERIOD_S,
     Diagnostics,
     make_executor,
     profiled,
@@ -133,25 +132,18 @@ class Recorder(Node):
             if name in _CONTROL:
                 self._repeatable.add(topic)
         wall_timer(self, flush_interval_s, self.bag.flush)
-        # The writers DDS has matched to each subscription, on /diagnostics at once when they
-        # change: the topics are volatile, so bringup starts the scenario clock only once
-        # every topic of the ring is matched here (nothing before that is recorded).
-        self.matched: dict[str, int] = {}
+        # Its own status on /diagnostics (what it has written); bringup starts the scenario
+        # clock only once every writer of the graph has matched it (the topics are volatile).
         self._status_name = f"{self.get_namespace().rstrip('/')}/{self.get_name()}"
-        self._diagnostics = Diagnostics(self, self._report)
-        wall_timer(self, WATCH_PERIOD_S, self._check_matched)
-
-    def _check_matched(self) -> None:
-        matched = {t: sub.get_publisher_count() for t, sub in self._recorded_subs.items()}
-        if matched != self.matched:
-            self.matched = matched
-            self._diagnostics.publish()
+        self.own_statuses = 0  # its own /diagnostics statuses heard and left out of the bag
+        self.diagnostics = Diagnostics(self, self._report)
 
     def _report(self):
-        values = {f"matched {topic}": n for topic, n in sorted(self.matched.items())}
-        values["messages"] = sum(self.counts.values())
-        values["repeats_dropped"] = self.repeats
-        return OK, "recording", values
+        writers = {
+            f"writers {t}": sub.get_publisher_count() for t, sub in self._recorded_subs.items()
+        }
+        values = {"messages": sum(self.counts.values()), "repeats_dropped": self.repeats}
+        return OK, "recording", {**values, **dict(sorted(writers.items()))}
 
     def _on_message(self, topic: str, msgtype: str, cdr: bytes) -> None:
         if topic in self._repeatable:
@@ -166,6 +158,7 @@ class Recorder(Node):
 
             msg = deserialize_message(cdr, message_class(msgtype))
             if hasattr(msg, "status") and all(s.name == self._status_name for s in msg.status):
+                self.own_statuses += 1
                 return  # its own status: the bag holds the graph's, not the recorder's
             stamp = (
                 msg.header.stamp

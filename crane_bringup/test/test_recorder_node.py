@@ -1,4 +1,4 @@
-"""The recorder in-process: matched writers reported, a re-sent lockstep step recorded once."""
+"""The recorder in-process: its writers reported, a re-sent lockstep step recorded once."""
 
 from __future__ import annotations
 
@@ -34,18 +34,15 @@ def test_the_recorder_reports_its_matches_and_records_a_resent_step_once(
     executor.add_node(recorder)
     executor.add_node(plant)
     try:
-        # What bringup waits for before it starts the clock: the recorder's own count.
+        # What bringup waits for before it starts the clock: the writers' own match.
         assert spin_until(
             executor,
-            lambda: (
-                recorder.matched.get("/crane/trolley_state", 0) >= 1
-                and recorder.matched.get("/crane/joystick", 0) >= 1
-            ),
+            lambda: states.get_subscription_count() >= 1 and joystick.get_subscription_count() >= 1,
             10.0,
         )
         _level, _message, values = recorder._report()
-        assert values["matched /crane/trolley_state"] == 1
-        assert values["matched /crane/drive_force"] == 0  # nobody publishes it here
+        assert values["writers /crane/trolley_state"] == 1
+        assert values["writers /crane/drive_force"] == 0  # nobody publishes it here
         for msg in (_state(0, 0.0), _state(1, 0.5), _state(1, 0.5), _state(2, 1.0)):
             states.publish(msg)  # step 1 twice: the plant re-sent it
         # Two equal joystick commands are two commands (not re-sent steps): both kept.
@@ -61,6 +58,8 @@ def test_the_recorder_reports_its_matches_and_records_a_resent_step_once(
             10.0,
         )
         assert recorder.counts[topic] == 3 and recorder.repeats == 1
+        recorder.diagnostics.publish()  # its own status, which it hears too
+        assert spin_until(executor, lambda: recorder.own_statuses >= 1, 10.0)
     finally:
         executor.shutdown()
         recorder.bag.close()
@@ -69,7 +68,7 @@ def test_the_recorder_reports_its_matches_and_records_a_resent_step_once(
     recorded = [m for m in read_messages(tmp_path / "bag") if m.topic == "/crane/trolley_state"]
     assert [stamp_ns(m.msg.header.stamp) for m in recorded] == [0, 10_000_000, 20_000_000]
     assert [m.msg.trolley_position for m in recorded] == pytest.approx([0.0, 0.5, 1.0])
-    # It published its matches on /diagnostics (and heard itself): not part of the bag.
+    # Its own status on /diagnostics (it hears itself) is not part of the bag.
     own = [
         m
         for m in read_messages(tmp_path / "bag")

@@ -35,8 +35,8 @@ T = TypeVar("T")
 # old). RELIABLE: every step matters and a stage waits for it in lockstep. What
 # TRANSIENT_LOCAL used to cover, a step published before DDS had matched a reader, lockstep
 # covers by other means (docs/design.md §2): the plant re-sends a step that stays unanswered
-# and each stage re-sends its answer to a repeated step; the recorder reports when DDS has
-# matched every topic, and the scenario clock starts only then.
+# and each stage re-sends its answer to a repeated step; every node reports its writers'
+# DDS matches (Diagnostics), and the scenario clock starts only once all are matched.
 # Depth 100 for subscriptions: a stage keeps at most that many unread steps.
 CONTROL_QOS = QoSProfile(
     depth=100,
@@ -168,6 +168,10 @@ def level_byte(level: int | bytes) -> bytes:
     return bytes([value])
 
 
+# ROS's own topics, not the graph's: their matches are not reported
+_UNWATCHED_TOPICS = frozenset({"/diagnostics", "/rosout", "/parameter_events"})
+
+
 class Diagnostics:
     """Publishes this node's status on /diagnostics (diagnostic_msgs) once a second.
 
@@ -187,9 +191,25 @@ class Diagnostics:
         self._name = f"{node.get_namespace().rstrip('/')}/{node.get_name()}"
         # Wall clock: diagnostics keep coming while a lockstep simulation is paused.
         node.create_timer(period_s, self.publish, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        # Each publisher's count of readers DDS has matched (``matched <topic>``), said at
+        # once when it changes: the control topics are volatile, and bringup starts the
+        # scenario clock only once every writer has matched every reader of the graph.
+        self.matched: dict[str, int] = {}
+        wall_timer(node, WATCH_PERIOD_S, self._check_matched)
+
+    def _check_matched(self) -> None:
+        matched = {
+            pub.topic_name: pub.get_subscription_count()
+            for pub in self._node.publishers
+            if pub.topic_name not in _UNWATCHED_TOPICS
+        }
+        if matched != self.matched:
+            self.matched = matched
+            self.publish()
 
     def publish(self) -> None:
         level, message, values = self._report()
+        values = {**values, **{f"matched {t}": n for t, n in sorted(self.matched.items())}}
         status = DiagnosticStatus(
             level=level_byte(level),
             name=self._name,
