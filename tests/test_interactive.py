@@ -33,6 +33,29 @@ timeline:
 """
 
 
+def _start_session(tmp_path: Path, *extra: str) -> subprocess.Popen:
+    """crane-bringup --interactive on SCENARIO, in its own process group as a terminal's
+    job is."""
+    scenario = tmp_path / "yard.yaml"
+    scenario.write_text(SCENARIO)
+    return subprocess.Popen(
+        [str(BIN / "crane-bringup"), str(scenario), "--interactive", *extra],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=os.environ.copy(),
+        start_new_session=True,
+    )
+
+
+def _ctrl_c(proc: subprocess.Popen) -> str:
+    """Ctrl-C to the session's process group; its output once it has ended with exit 0."""
+    os.killpg(proc.pid, signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 0, out + err
+    return out
+
+
 def test_the_teleop_drives_an_interactive_session_and_stops_it_sway_free(
     tmp_path, ros_context, spin_until
 ):
@@ -43,17 +66,8 @@ def test_the_teleop_drives_an_interactive_session_and_stops_it_sway_free(
     from crane_common.ros import CONTROL_QOS
     from crane_interfaces.msg import SwayAngle, TrolleyState
 
-    scenario = tmp_path / "yard.yaml"
-    scenario.write_text(SCENARIO)
     summary = tmp_path / "s.json"
-    proc = subprocess.Popen(
-        [str(BIN / "crane-bringup"), str(scenario), "--interactive", "--json", str(summary)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=os.environ.copy(),
-        start_new_session=True,  # its own process group, as a terminal's job is
-    )  # fmt: skip
+    proc = _start_session(tmp_path, "--json", str(summary))
     node = Node("teleop", namespace="/crane", context=ros_context)
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(node)
@@ -107,14 +121,12 @@ def test_the_teleop_drives_an_interactive_session_and_stops_it_sway_free(
         assert not state.enable
         assert hold(lambda: abs(seen["v"]) < 1e-3, 20.0), seen
         assert seen["x"] < stopped_at
-        os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C ends the session
-        out, err = proc.communicate(timeout=60)
+        out = _ctrl_c(proc)  # Ctrl-C ends the session
     finally:
         if proc.poll() is None:
             proc.kill()
         executor.shutdown()
         node.destroy_node()
-    assert proc.returncode == 0, out + err
     assert "interactive" in out and "whole run" in out
     run = json.loads(summary.read_text())["yard"]
     assert run["metrics"]["run"]["peak_sway_rad"] < 0.05
@@ -134,16 +146,7 @@ def test_a_foreign_process_cannot_move_a_running_crane_and_is_named(
     from crane_common.ros import COMMAND_QOS, CONTROL_QOS, ERROR
     from crane_interfaces.msg import JoystickCommand, TrolleyState, VelocityReference
 
-    scenario = tmp_path / "yard.yaml"
-    scenario.write_text(SCENARIO)
-    proc = subprocess.Popen(
-        [str(BIN / "crane-bringup"), str(scenario), "--interactive"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=os.environ.copy(),
-        start_new_session=True,
-    )  # fmt: skip
+    proc = _start_session(tmp_path)
     node = Node("intruder", namespace="/crane", context=ros_context)
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(node)
@@ -193,11 +196,9 @@ def test_a_foreign_process_cannot_move_a_running_crane_and_is_named(
         t0 = seen["state"].header.stamp.sec
         assert spin_until(executor, lambda: seen["state"].header.stamp.sec >= t0 + 3, 20.0)
         assert float(seen["max_v"]) < 1e-6, seen  # 3 s of full demands: not moved
-        os.killpg(proc.pid, signal.SIGINT)
-        out, err = proc.communicate(timeout=60)
+        _ctrl_c(proc)
     finally:
         if proc.poll() is None:
             proc.kill()
         executor.shutdown()
         node.destroy_node()
-    assert proc.returncode == 0, out + err

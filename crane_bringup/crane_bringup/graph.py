@@ -28,6 +28,19 @@ class NodeProcess:
     specs: tuple[ParamSpec, ...]
 
 
+#: The control path's topics (relative to the namespace) besides the operator's joystick:
+#: what the recorder records with the control QoS and bringup waits to see matched.
+CONTROL_TOPICS = (
+    "trolley_state",
+    "sway_angle",
+    "sway_angle_true",
+    "sway_angle_estimate",
+    "drive_force",
+    "shaper/velocity_reference",
+    "trajectory/velocity_reference",
+)
+
+
 def graph_nodes() -> tuple[NodeProcess, ...]:
     from crane_drive.config import NODE_SPECS as DRIVE
     from crane_shaper.config import NODE_SPECS as SHAPER

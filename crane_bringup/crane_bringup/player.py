@@ -26,6 +26,7 @@ from rcl_interfaces.srv import SetParameters
 from rclpy.action import ActionClient
 from rclpy.node import Node
 
+from crane_bringup.graph import CONTROL_TOPICS
 from crane_bringup.scenario import (
     CancelAction,
     JoystickAction,
@@ -176,18 +177,8 @@ class ScenarioPlayer(Node):
             "shaper/velocity_reference": {"drive"},
             "trajectory/velocity_reference": {"drive"},
         }
-        recorded = [
-            "trolley_state",
-            "sway_angle",
-            "sway_angle_true",
-            "sway_angle_estimate",
-            "drive_force",
-            *(["joystick"] if self._joy_pub else []),
-            "shaper/velocity_reference",
-            "trajectory/velocity_reference",
-        ]
         if self.record:
-            for topic in recorded:
+            for topic in (*CONTROL_TOPICS, *(["joystick"] if self._joy_pub else [])):
                 subscribers.setdefault(topic, set()).add("recorder")
         missing += self._unmatched_writers(ns)
         for topic, nodes in subscribers.items():

@@ -26,6 +26,7 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
 from crane_bringup.bag import BagWriter, crane_topics
+from crane_bringup.graph import CONTROL_TOPICS
 from crane_common.ros import (
     COMMAND_QOS,
     CONTROL_QOS,
@@ -63,16 +64,7 @@ _OTHER_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityP
 #: on a stop, keep taking what has already arrived until nothing came for this long [s]
 DRAIN_QUIET_S = 0.3
 DRAIN_MAX_S = 4.0  # inside the 5 s a supervisor gives a SIGINT before its SIGTERM
-_CONTROL = {
-    "trolley_state",
-    "sway_angle",
-    "sway_angle_true",
-    "sway_angle_estimate",
-    "drive_force",
-    "shaper/velocity_reference",
-    "trajectory/velocity_reference",
-    "clock",
-}
+_CONTROL = {*CONTROL_TOPICS, "clock"}
 
 
 def message_class(msgtype: str):
