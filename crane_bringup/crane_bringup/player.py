@@ -254,7 +254,7 @@ class ScenarioPlayer(Node):
             return
         t = stamp_ns(msg.header.stamp) / NS_PER_S
         if self.log.t and t <= self.log.t[-1]:
-            return  # transient-local history or a repeat: this step was answered
+            return  # a step the plant sent again: it is logged once
         log = self.log
         log.t.append(t)
         log.trolley_position.append(msg.trolley_position)
