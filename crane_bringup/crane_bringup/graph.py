@@ -28,17 +28,21 @@ class NodeProcess:
     specs: tuple[ParamSpec, ...]
 
 
-#: The control path's topics (relative to the namespace) besides the operator's joystick:
-#: what the recorder records with the control QoS and bringup waits to see matched.
-CONTROL_TOPICS = (
-    "trolley_state",
-    "sway_angle",
-    "sway_angle_true",
-    "sway_angle_estimate",
-    "drive_force",
-    "shaper/velocity_reference",
-    "trajectory/velocity_reference",
-)
+#: The control path's writers, besides the operator's joystick: topic (relative to the
+#: namespace, or absolute) and the node that publishes it. Bringup waits for each to exist
+#: and to be matched by DDS to every reader of the graph before it starts the clock.
+CONTROL_WRITERS = {
+    "trolley_state": "plant",
+    "sway_angle": "plant",
+    "sway_angle_true": "plant",
+    "/clock": "plant",
+    "drive_force": "drive",
+    "sway_angle_estimate": "drive",
+    "shaper/velocity_reference": "shaper",
+    "trajectory/velocity_reference": "trajectory",
+}
+#: Those in the namespace: what the recorder records with the control QoS.
+CONTROL_TOPICS = tuple(t for t in CONTROL_WRITERS if not t.startswith("/"))
 
 
 def graph_nodes() -> tuple[NodeProcess, ...]:

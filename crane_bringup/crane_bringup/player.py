@@ -26,7 +26,7 @@ from rcl_interfaces.srv import SetParameters
 from rclpy.action import ActionClient
 from rclpy.node import Node
 
-from crane_bringup.graph import CONTROL_TOPICS
+from crane_bringup.graph import CONTROL_TOPICS, CONTROL_WRITERS
 from crane_bringup.scenario import (
     CancelAction,
     JoystickAction,
@@ -57,19 +57,6 @@ class RunLog:
     trolley_force: dict[int, float] = field(default_factory=dict)
     gantry_force: dict[int, float] = field(default_factory=dict)
     goals: list[dict[str, Any]] = field(default_factory=list)
-
-
-# The graph's writers of the control path (topic relative to the namespace, or absolute)
-GRAPH_WRITERS = {
-    "trolley_state": "plant",
-    "sway_angle": "plant",
-    "sway_angle_true": "plant",
-    "/clock": "plant",
-    "drive_force": "drive",
-    "sway_angle_estimate": "drive",
-    "shaper/velocity_reference": "shaper",
-    "trajectory/velocity_reference": "trajectory",
-}
 
 
 class ScenarioPlayer(Node):
@@ -140,10 +127,10 @@ class ScenarioPlayer(Node):
         on /diagnostics; the readers are the graph's own nodes that the graph shows
         subscribed (a user's tool with an incompatible QoS never holds the start up).
         """
-        ours = {*GRAPH_WRITERS.values(), "recorder", self.get_name()}
+        ours = {*CONTROL_WRITERS.values(), "recorder", self.get_name()}
         missing = []
-        for topic, writer in GRAPH_WRITERS.items():
-            full = topic if topic.startswith("/") else f"{ns}/{topic}"
+        for topic, writer in CONTROL_WRITERS.items():
+            full = self.resolve_topic_name(topic)
             readers = sum(
                 1
                 for i in self.get_subscriptions_info_by_topic(full)
@@ -158,16 +145,9 @@ class ScenarioPlayer(Node):
         """What the graph still lacks before the scenario clock may start (empty: ready)."""
         ns = self.get_namespace().rstrip("/")
         missing = []
-        publishers = {
-            "trolley_state": "plant",
-            "sway_angle": "plant",
-            "sway_angle_true": "plant",
-            "drive_force": "drive",
-            "shaper/velocity_reference": "shaper",
-            "trajectory/velocity_reference": "trajectory",
-        }
-        for topic, who in publishers.items():
-            if self.count_publishers(f"{ns}/{topic}") < 1:
+        for topic, who in CONTROL_WRITERS.items():
+            full = self.resolve_topic_name(topic)
+            if self.count_publishers(full) < 1:
                 missing.append(f"{who} publishing {topic}")
         subscribers = {
             "trolley_state": {"shaper", "trajectory", "drive"},
@@ -223,7 +203,7 @@ class ScenarioPlayer(Node):
             if status.name == self._plant_status_name:
                 self.plant_counters = {kv.key: kv.value for kv in status.values}
             node = status.name.removeprefix(f"{self._ns}/")
-            if node in GRAPH_WRITERS.values():
+            if node in CONTROL_WRITERS.values():
                 self.writer_matched[node] = {
                     kv.key.removeprefix("matched "): int(kv.value)
                     for kv in status.values

@@ -209,7 +209,8 @@ class AnswerCache:
         self.resent = 0  # repeats answered again
 
     def store(self, stamp_ns: int, *messages: Any) -> None:
-        """Keep the messages that answered step ``stamp_ns`` (the newest step answered)."""
+        """Keep what answered step ``stamp_ns`` (the newest step answered); for
+        :meth:`resend`, ``(publisher, message)`` pairs."""
         self.stamp_ns, self.messages = stamp_ns, messages
 
     def answered(self, stamp_ns: int) -> bool:
@@ -222,3 +223,9 @@ class AnswerCache:
             return ()
         self.resent += 1
         return self.messages
+
+    def resend(self, stamp_ns: int) -> None:
+        """Publish again the ``(publisher, message)`` pairs that answered a repeat of the
+        last step; nothing for any other step."""
+        for publisher, message in self.repeat(stamp_ns):
+            publisher.publish(message)

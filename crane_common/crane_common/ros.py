@@ -307,14 +307,16 @@ class WriterGuard:
         self.topic = subscription.topic_name
         self.trusted = trusted
         self.max_writers = max_writers
-        self.foreign: list[str] = []
+        self.publishers: list[str] = []  # every publisher the graph names, at the last read
+        self.foreign: list[str] = []  # the untrusted ones among them
         self.refused = 0
         self._matched: int | None = None  # DDS's count when the graph was last read
 
     def refresh(self) -> list[str]:
         """Re-read the graph; return the untrusted publishers (logged when they change)."""
         self._matched = self._subscription.get_publisher_count()
-        foreign = [n for n in publisher_names(self._node, self.topic) if n not in self.trusted]
+        self.publishers = publisher_names(self._node, self.topic)
+        foreign = [n for n in self.publishers if n not in self.trusted]
         if foreign and foreign != self.foreign:
             self._node.get_logger().error(
                 f"refusing {self.topic}: published by {', '.join(foreign)}, not by "

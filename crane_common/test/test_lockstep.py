@@ -160,3 +160,20 @@ def test_a_step_gets_its_own_inputs_not_the_newest():
     assert barrier.latest["joystick"] == "j1"
     [step1] = barrier.offer("state", 1, "s1", now_s=0.0)
     assert step1.inputs == {"state": "s1", "joystick": "j1"}
+
+
+def test_an_answer_cache_resends_its_pairs_for_a_repeat_only():
+    class Publisher:
+        def __init__(self) -> None:
+            self.sent: list[str] = []
+
+        def publish(self, message: str) -> None:
+            self.sent.append(message)
+
+    force, estimate = Publisher(), Publisher()
+    cache = AnswerCache()
+    cache.store(10, (force, "force_10"), (estimate, "estimate_10"))
+    cache.resend(9)  # older: nothing
+    assert force.sent == [] and estimate.sent == []
+    cache.resend(10)
+    assert force.sent == ["force_10"] and estimate.sent == ["estimate_10"]

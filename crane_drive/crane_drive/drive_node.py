@@ -152,8 +152,7 @@ class DriveNode(Node):
 
     def _on_state(self, msg: TrolleyState) -> None:
         if self._repeated(msg):
-            for publisher, again in self._answers.repeat(stamp_ns(msg.header.stamp)):
-                publisher.publish(again)  # the plant sent this step again
+            self._answers.resend(stamp_ns(msg.header.stamp))  # the plant sent it again
             return
         self._answer(self._barrier.offer("state", stamp_ns(msg.header.stamp), msg, wall_now()))
 

@@ -34,7 +34,6 @@ from crane_common.ros import (
     WriterGuard,
     barrier_report,
     declare_trusted_nodes,
-    publisher_names,
     run,
     wall_now,
     wall_timer,
@@ -138,7 +137,7 @@ class ShaperNode(Node):
         the crane as meant. This rclpy's MessageInfo names no publisher (and the events
         executor fails on message-info callbacks), so the graph is what tells them apart.
         """
-        names = publisher_names(self, "joystick")
+        names = self._joystick_guard.publishers  # as the guard last read the graph
         if len(names) > 1 and names != self._operator_sources:
             self.get_logger().warn(
                 f"{len(names)} operator sources publish joystick: {', '.join(names)}; the "
@@ -153,8 +152,7 @@ class ShaperNode(Node):
     def _on_state(self, msg: TrolleyState) -> None:
         stamp = stamp_ns(msg.header.stamp)
         if self._lockstep and self._answers.answered(stamp):
-            for again in self._answers.repeat(stamp):  # the plant sent this step again
-                self._pub.publish(again)
+            self._answers.resend(stamp)  # the plant sent this step again
             return
         self._answer(self._barrier.offer("state", stamp, msg, wall_now()))
 
@@ -188,7 +186,7 @@ class ShaperNode(Node):
             msg.header.stamp = state.header.stamp
             msg.header.frame_id = state.header.frame_id
             self._pub.publish(msg)
-            self._answers.store(step.stamp_ns, msg)
+            self._answers.store(step.stamp_ns, (self._pub, msg))
 
     def _report(self):
         c = self.stage.counters

@@ -174,8 +174,7 @@ class TrajectoryNode(Node):
         stamp = stamp_ns(msg.header.stamp)
         if self._lockstep and self._answers.answered(stamp):
             if name == "state":  # the plant sent this step again
-                for again in self._answers.repeat(stamp):
-                    self._pub.publish(again)
+                self._answers.resend(stamp)
             return
         self._answer(self._barrier.offer(name, stamp, msg, wall_now()))
 
@@ -207,7 +206,7 @@ class TrajectoryNode(Node):
             msg.header.stamp = st.header.stamp
             msg.header.frame_id = st.header.frame_id
             self._pub.publish(msg)
-            self._answers.store(step.stamp_ns, msg)
+            self._answers.store(step.stamp_ns, (self._pub, msg))
             self._steps += 1
             if self._steps % self._feedback_every == 0:
                 self._feedback(s)
