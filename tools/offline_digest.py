@@ -5,7 +5,8 @@
 
 Each scenario (and its baseline run, if it has one) runs through ``crane-offline``'s
 ``run_offline`` with a bag. The digest holds, per run, the SHA-256 of every topic's
-messages (log time and CDR bytes, in file order), the message count per topic, and the
+messages (log time and every field's value to the bit, in file order; not the CDR bytes,
+whose alignment padding is not initialised by the serializer), the message count per topic, and the
 SHA-256 of the metrics and goal outcomes as strict JSON. Two checkouts that give the same
 file ran bit-equal. The bag's metadata (scenario YAML, git revision) is left out: it names
 the revision, which is what differs between the two.
@@ -17,11 +18,35 @@ the old revision and this one, then ``--compare``; it exits 1 and names what dif
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import hashlib
 import json
+import struct
 import sys
 import tempfile
 from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def _fields(value: Any, out: list[bytes]) -> None:
+    """Append ``value``'s fields, recursively, as bytes that are equal iff bit-equal."""
+    if isinstance(value, float):
+        out.append(struct.pack("<d", value))
+    elif isinstance(value, (bool, int, str)):
+        out.append(repr(value).encode())
+    elif isinstance(value, np.ndarray):
+        out.append(value.dtype.str.encode() + value.tobytes())
+    elif isinstance(value, (list, tuple)):
+        out.append(b"[%d" % len(value))
+        for v in value:
+            _fields(v, out)
+    elif dataclasses.is_dataclass(value):
+        for f in dataclasses.fields(value):
+            _fields(getattr(value, f.name), out)
+    else:
+        raise TypeError(f"cannot digest a {type(value).__name__}")
 
 
 def _digest_run(scenario, files: list[Path], bag_dir: Path) -> dict:
@@ -32,11 +57,14 @@ def _digest_run(scenario, files: list[Path], bag_dir: Path) -> dict:
     result = run_offline(scenario, files, bag_dir)
     topics: dict[str, hashlib._Hash] = {}
     counts: dict[str, int] = {}
-    for m in read_messages(bag_dir, raw=True):
+    for m in read_messages(bag_dir):
         h = topics.setdefault(m.topic, hashlib.sha256())
         h.update(m.log_time_ns.to_bytes(8, "little", signed=True))
-        h.update(len(m.msg).to_bytes(4, "little"))
-        h.update(m.msg)
+        parts: list[bytes] = []
+        _fields(m.msg, parts)
+        for part in parts:
+            h.update(len(part).to_bytes(4, "little"))
+            h.update(part)
         counts[m.topic] = counts.get(m.topic, 0) + 1
     return {
         "metrics": hashlib.sha256(to_json(result).encode()).hexdigest(),
