@@ -15,7 +15,7 @@ PKG_META := $(foreach p,$(PY_PACKAGES),$(p)/setup.cfg $(p)/setup.py $(p)/pyproje
 # The scenario `make demo` runs.
 SCENARIO ?= koper-demo
 
-.PHONY: setup demo test test-fast bench soak lint format colcon-check lock clean distclean
+.PHONY: setup demo test test-fast bench soak lint format colcon-check mutation lock clean distclean
 
 setup: $(STAMPS)/packages
 
@@ -70,6 +70,12 @@ format: setup
 # crane-offline paper-000 run from its install space (tools/colcon_check.sh).
 colcon-check: setup
 	tools/colcon_check.sh $(VENV) $(BUILD)/colcon-ws
+
+# Mutation run of the cores with mutmut (not in CI): a snapshot of HEAD in build/mutation,
+# each package against its own unit tests; report in bench/results/mutation.txt (and .json).
+# MUTATION_ARGS="--sample 100" runs a seeded sample per package (tools/mutation.py --help).
+mutation: setup
+	$(PY) tools/mutation.py $(MUTATION_ARGS)
 
 # Re-resolve requirements.in in a scratch venv and rewrite the pins.
 lock:
