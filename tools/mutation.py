@@ -73,6 +73,28 @@ def snapshot(work: Path, rev: str) -> str:
     return commit
 
 
+# Appended to the snapshot's conftest: doctest.testmod(module) would also run the docstring
+# of every mutant copy mutmut writes beside a function (x_f__mutmut_1, ...), thousands of
+# times the examples (a test_docstring_examples then timed out); keep the real functions'.
+DOCTEST_FILTER = """
+
+# --- added by tools/mutation.py (the mutation snapshot only) ---
+import doctest as _doctest  # noqa: E402
+
+from mutmut.utils.format_utils import is_mutmut_generated_name as _generated  # noqa: E402
+
+_find = _doctest.DocTestFinder.find
+
+
+def _find_real(self, *args, **kwargs):
+    found = _find(self, *args, **kwargs)
+    return [t for t in found if not any(_generated(part) for part in t.name.split("."))]
+
+
+_doctest.DocTestFinder.find = _find_real
+"""
+
+
 def configure(src: Path, package: str) -> Path:
     """Write the package's mutmut config (pyproject [tool.mutmut]) into the snapshot."""
     project = src / package
@@ -81,6 +103,8 @@ def configure(src: Path, package: str) -> Path:
     # The root conftest (ROS domain, fixtures) and pytest.ini (markers, timeout) apply to
     # every package's tests; mutmut runs pytest inside mutants/, so they go there too.
     shutil.copy2(src / "conftest.py", project / "conftest.py")
+    with (project / "conftest.py").open("a") as conftest:
+        conftest.write(DOCTEST_FILTER)
     ini = [
         "testpaths = test" if line.startswith("testpaths") else line
         for line in (src / "pytest.ini").read_text().splitlines()
@@ -155,6 +179,9 @@ def mutate(
         if missing := set(only) - set(names):
             sys.exit(f"{project.name}: mutants of the last run no longer exist: {sorted(missing)}")
         chosen = sorted(only)
+    # What --collect needs to report a run stopped before its end.
+    sidecar = {"generated": len(names), "sample": chosen, "seed": seed, "wall_start": time.time()}
+    (project.parent.parent / f"{project.name}.run.json").write_text(json.dumps(sidecar))
     # With no names mutmut runs them all; with names only those (stats cover all tests).
     cmd = [mutmut, "run", "--max-children", str(children), *chosen]
     result = subprocess.run(cmd, cwd=project, env=env, stdout=log, stderr=log, text=True)
@@ -192,6 +219,9 @@ def collect(project: Path, env: dict[str, str], sample: list[str]) -> dict:
     mutants: dict = json.loads(out)
     if sample:
         mutants = {k: v for k, v in mutants.items() if k in set(sample)}
+    # A run stopped early (--collect) leaves some unchecked: they count nowhere.
+    unchecked = sum(v["status"] == "not checked" for v in mutants.values())
+    mutants = {k: v for k, v in mutants.items() if v["status"] != "not checked"}
     counts = Counter(v["status"] for v in mutants.values())
     total = sum(counts.values())
     detected = sum(counts[s] for s in DETECTED)
@@ -202,6 +232,7 @@ def collect(project: Path, env: dict[str, str], sample: list[str]) -> dict:
         "detected": detected,
         "kill_rate": round(detected / total, 4) if total else None,
         "survivors": survivors,
+        "unchecked": unchecked,
     }
 
 
@@ -268,6 +299,8 @@ def write_report(results: dict, out: Path) -> None:
             f"{package:18} {c['killed']:7} {c['timeout']:7} {c['survived']:8}"
             f" {c['no tests']:8} {other:5} {r['total']:6} {r['generated']:6} {rate:>7}"
         )
+        if r.get("unchecked"):
+            text.append(f"{'':18} (stopped early: {r['unchecked']} chosen mutants not run)")
         if r["sample"]:
             text.append(f"{'':18} (a seeded sample: seed {r['seed']}, {len(r['sample'])} mutants)")
     for package, r in results["packages"].items():
@@ -301,6 +334,9 @@ def main() -> None:
     parser.add_argument("--report-only", action="store_true", help="re-read the last run's results")
     parser.add_argument("--fresh", action="store_true", help="forget other packages' results")
     parser.add_argument(
+        "--collect", action="store_true", help="report the verdicts so far of a stopped run"
+    )
+    parser.add_argument(
         "--rerun-survivors",
         action="store_true",
         help="run only the last run's not-killed mutants again (the package's source must be "
@@ -314,6 +350,24 @@ def main() -> None:
     state_file = args.work / "results.json"
     if args.report_only:
         write_report(json.loads(state_file.read_text()), args.out)
+        return
+    if args.collect:
+        # The verdicts so far of a run that was stopped (or is still going), from its
+        # mutants/ directory; its log names the mutants it was given.
+        results = json.loads(state_file.read_text())
+        for package in packages:
+            project = args.work / "src" / package
+            info = json.loads((args.work / f"{package}.run.json").read_text())
+            start = info.pop("wall_start")
+            info.update(
+                revision=(args.work / "revision").read_text().strip(),
+                started=time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime(start)),
+                seconds=round(time.time() - start, 1),
+            )
+            rest = collect(project, environment(args.work / "src"), info["sample"])
+            results["packages"][package] = {**info, **rest}
+        state_file.write_text(json.dumps(results))
+        write_report(results, args.out)
         return
     revision = snapshot(args.work, args.rev)
     results: dict = {"packages": {}}
