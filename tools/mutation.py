@@ -332,6 +332,14 @@ def main() -> None:
     parser.add_argument("--work", type=Path, default=ROOT / "build" / "mutation")
     parser.add_argument("--out", type=Path, default=ROOT / "bench" / "results")
     parser.add_argument("--report-only", action="store_true", help="re-read the last run's results")
+    parser.add_argument(
+        "--merge",
+        type=Path,
+        nargs="*",
+        default=[],
+        metavar="WORK",
+        help="with --report-only: add the packages of runs made with another --work",
+    )
     parser.add_argument("--fresh", action="store_true", help="forget other packages' results")
     parser.add_argument(
         "--collect", action="store_true", help="report the verdicts so far of a stopped run"
@@ -349,7 +357,15 @@ def main() -> None:
     args.work.mkdir(parents=True, exist_ok=True)
     state_file = args.work / "results.json"
     if args.report_only:
-        write_report(json.loads(state_file.read_text()), args.out)
+        results = json.loads(state_file.read_text()) if state_file.exists() else {"packages": {}}
+        # Runs made side by side in other work dirs (--work) join this report.
+        for other in args.merge:
+            results["packages"].update(json.loads((other / "results.json").read_text())["packages"])
+        results["packages"] = {
+            p: results["packages"][p] for p in PACKAGES if p in results["packages"]
+        }
+        state_file.write_text(json.dumps(results))
+        write_report(results, args.out)
         return
     if args.collect:
         # The verdicts so far of a run that was stopped (or is still going), from its
