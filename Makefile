@@ -15,7 +15,7 @@ PKG_META := $(foreach p,$(PY_PACKAGES),$(p)/setup.cfg $(p)/setup.py $(p)/pyproje
 # The scenario `make demo` runs.
 SCENARIO ?= koper-demo
 
-.PHONY: setup demo test test-fast bench soak lint format colcon-check mutation lock clean distclean
+.PHONY: setup demo test test-fast typecheck bench soak lint format colcon-check mutation lock clean distclean
 
 setup: $(STAMPS)/packages
 
@@ -29,8 +29,13 @@ $(STAMPS)/interfaces: $(STAMPS)/deps $(IFACE_SRC) tools/build_interfaces.sh
 	tools/build_interfaces.sh $(VENV) $(BUILD)/crane_interfaces
 	@touch $@
 
-$(STAMPS)/packages: $(STAMPS)/interfaces $(PKG_META) tools/ament_symlink_install.py
-	$(PY) -m pip install -q --no-build-isolation --no-deps $(foreach p,$(PY_PACKAGES),-e ./$(p))
+$(STAMPS)/packages: $(STAMPS)/interfaces $(PKG_META) tools/ament_symlink_install.py Makefile
+	@# compat editables put each package's folder on sys.path (a .pth line), so a regular
+	@# package wins over the namespace package that the repo root (the cwd of pytest and of
+	@# python -m) would make of crane_x/: `from crane_trajectory import Planner` then works
+	@# there too; setuptools' default import hook comes after the path and loses.
+	$(PY) -m pip install -q --no-build-isolation --no-deps --config-settings editable_mode=compat \
+		$(foreach p,$(PY_PACKAGES),-e ./$(p))
 	$(PY) tools/ament_symlink_install.py $(PY_PACKAGES)
 	@# a colcon workspace holding this clone must not find the venv's links to our manifests
 	@mkdir -p $(BUILD) && touch $(VENV)/COLCON_IGNORE $(BUILD)/COLCON_IGNORE
@@ -44,12 +49,23 @@ demo: setup
 	$(VENV)/bin/crane-bringup $(SCENARIO) --record $(DEMO)/$(SCENARIO) --json $(DEMO)/summary.json
 	$(VENV)/bin/crane-bag report $(DEMO)/$(SCENARIO) $(DEMO)/$(SCENARIO)-baseline --out $(DEMO)/report --quiet
 
-test: setup
-	$(PY) -m pytest
+# Tests run in TEST_WORKERS pytest-xdist processes (each its own ROS domain, conftest.py);
+# tests sharing a module-scoped fixture stay on one worker (loadgroup). 0: one process.
+TEST_WORKERS ?= 2
+XDIST = -n $(TEST_WORKERS) $(if $(filter 0,$(TEST_WORKERS)),,--dist loadgroup)
 
-# The quick tier: every test that spins no real ROS node (cores, offline runs, scenarios).
+test: setup
+	$(PY) -m pytest $(XDIST)
+
+# The quick tier: the tests that spin no real ROS node and run no whole scenario or campaign
+# (markers integration and slow: pytest.ini).
 test-fast: setup
-	$(PY) -m pytest -m "not integration"
+	$(PY) -m pytest -m "not integration and not slow" $(XDIST)
+
+# mypy (mypy.ini): strict on crane_common and the stages' cores, the defaults on the nodes
+# and crane_bringup.
+typecheck: setup
+	$(VENV)/bin/mypy
 
 bench: setup
 	@for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
