@@ -31,7 +31,7 @@ import time
 import numpy as np
 
 from crane_sim.model import CraneParams, CranePlant
-from crane_trajectory.planner import (
+from crane_trajectory import (
     AxisLimits,
     AxisState,
     MoveInput,

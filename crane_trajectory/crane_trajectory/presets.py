@@ -8,7 +8,7 @@ winch-lag lead term of a test never clips.
 
 from __future__ import annotations
 
-from crane_trajectory.planner import AxisLimits, HoistLimits
+from crane_trajectory.inputs import AxisLimits, HoistLimits
 
 PAPER_TROLLEY = AxisLimits(
     max_velocity=2.0,

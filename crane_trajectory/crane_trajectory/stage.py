@@ -24,8 +24,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from crane_common.crane import CraneDescription
+from crane_trajectory.inputs import AxisState, MoveInput
+from crane_trajectory.online import OnlineTrajectory
 from crane_trajectory.plain import Trapezoid
-from crane_trajectory.planner import AxisState, MoveInput, OnlineTrajectory, Planner, Result
+from crane_trajectory.planner import Planner
+from crane_trajectory.result import Result
 
 
 @dataclass(frozen=True)

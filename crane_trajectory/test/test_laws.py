@@ -15,17 +15,18 @@ import pytest
 from numpy.testing import assert_allclose
 from scipy.optimize import brentq
 
+from crane_trajectory.bounds import impulse_bound, sway_free_bound
 from crane_trajectory.laws import (
     HarmonicShape,
     JerkLimitedShape,
+    acceleration_channel,
+    force_channel,
+    jerk_t12,
+)
+from crane_trajectory.speed_change import (
     SpeedChangeDesign,
     SpeedChangeDesigner,
-    acceleration_channel,
     design_speed_change,
-    force_channel,
-    impulse_bound,
-    jerk_t12,
-    sway_free_bound,
 )
 
 G = 9.81

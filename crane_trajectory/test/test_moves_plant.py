@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from crane_sim.model import CraneParams, CranePlant
-from crane_trajectory.planner import (
+from crane_trajectory import (
     AxisState,
     MoveInput,
     Planner,

@@ -8,8 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from crane_trajectory import planner as planner_mod
-from crane_trajectory.planner import (
+from crane_trajectory import (
     AxisLimits,
     AxisState,
     Calculation,
@@ -19,8 +18,11 @@ from crane_trajectory.planner import (
     OnlineTrajectory,
     Planner,
     Result,
+    SpeedChange,
     Trajectory,
 )
+from crane_trajectory import _axis as axis_mod
+from crane_trajectory import planner as planner_mod
 from crane_trajectory.presets import PAPER_GANTRY, PAPER_HOIST, PAPER_TROLLEY
 
 TROLLEY, GANTRY, HOIST = PAPER_TROLLEY, PAPER_GANTRY, PAPER_HOIST
@@ -218,7 +220,7 @@ def _spy_plan(monkeypatch: pytest.MonkeyPatch, inp: MoveInput) -> tuple[Trajecto
     """Plan ``inp``; return the plan and the planner's working state (first-guess kappas
     before and after :meth:`_Axis.hoist_guess`, and the arguments of the exact loop)."""
     seen: dict = {"guess": []}
-    guess, loop = planner_mod._Axis.hoist_guess, planner_mod.Planner._exact_loop
+    guess, loop = axis_mod._Axis.hoist_guess, planner_mod.Planner._exact_loop
 
     def spy_guess(self, rope_nodes):
         before = list(self.kappa)
@@ -229,7 +231,7 @@ def _spy_plan(monkeypatch: pytest.MonkeyPatch, inp: MoveInput) -> tuple[Trajecto
         seen["loop"] = (self, axes, rope_nodes, inp)
         return loop(self, axes, rope_nodes, inp)
 
-    monkeypatch.setattr(planner_mod._Axis, "hoist_guess", spy_guess)
+    monkeypatch.setattr(axis_mod._Axis, "hoist_guess", spy_guess)
     monkeypatch.setattr(planner_mod.Planner, "_exact_loop", spy_loop)
     return plan(inp), seen
 
@@ -256,7 +258,7 @@ def test_fall_rate_is_the_gain_slope_of_the_hold(monkeypatch: pytest.MonkeyPatch
     planner, axes, rope_nodes, inp = seen["loop"]
     ax = axes["trolley"]
 
-    def gain(kappa: float) -> tuple[float, planner_mod.SpeedChange]:
+    def gain(kappa: float) -> tuple[float, SpeedChange]:
         ax.kappa[0] = kappa
         ax.assemble()
         motion = planner._build(axes, rope_nodes, inp)["trolley"]
