@@ -165,3 +165,17 @@ def test_structural_changes_wait_for_rest_but_the_shaper_kind_changes_live():
     # The same shaper's first impulse, at twice the acceleration limit: twice the slope.
     peak = max(r.trolley_acceleration for r in refs)
     assert peak == pytest.approx(2.0 * max(r.trolley_acceleration for r in first))
+
+
+def test_a_live_damping_change_shapes_as_a_stage_built_with_that_damping():
+    damped = ShaperConfig(control_period_s=DT, damping_ratio=0.2)
+    retuned = ShaperStage(ShaperConfig(control_period_s=DT), ROPE)
+    retuned.reconfigure(damped, ROPE)  # same kind, at rest: the filters take the damping
+    built = ShaperStage(damped, ROPE)
+    demand = Demand(trolley=1.0, enable=True)
+    a = [r.trolley_velocity for r in run(retuned, 0.0, 12.0, demand)]
+    b = [r.trolley_velocity for r in run(built, 0.0, 12.0, demand)]
+    assert a == pytest.approx(b, abs=1e-12)
+    undamped = ShaperStage(ShaperConfig(control_period_s=DT), ROPE)
+    c = [r.trolley_velocity for r in run(undamped, 0.0, 12.0, demand)]
+    assert max(abs(x - y) for x, y in zip(a, c, strict=True)) > 1e-3
