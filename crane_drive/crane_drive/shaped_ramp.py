@@ -35,6 +35,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from crane_common import shapers
 from crane_drive._validation import check_range
 
 #: tolerance on the sum of shaper amplitudes
@@ -89,20 +90,24 @@ ShaperDesign = Callable[[float], ImpulseShaper]
 def zv_shaper(omega_rad_s: float, damping_ratio: float = 0.0) -> ImpulseShaper:
     """Zero-vibration shaper for an oscillator of natural frequency ``omega_rad_s``.
 
+    The impulse pair of the shared table, :func:`crane_common.shapers.zv_shaper`:
+
     .. math:: K = e^{-\\zeta\\pi/\\sqrt{1-\\zeta^2}},\\quad
               A = \\left[\\tfrac{1}{1+K}, \\tfrac{K}{1+K}\\right],\\quad
               t = [0, \\pi / \\omega_d],\\ \\omega_d = \\omega\\sqrt{1-\\zeta^2}.
     """
     check_range("omega_rad_s", omega_rad_s, 0.0, low_open=True)
     check_range("damping_ratio", damping_ratio, 0.0, 1.0, high_open=True)
-    root = math.sqrt(1.0 - damping_ratio**2)
-    k = math.exp(-damping_ratio * math.pi / root)
-    return ImpulseShaper((1.0 / (1.0 + k), k / (1.0 + k)), (0.0, math.pi / (omega_rad_s * root)))
+    amplitudes, times = shapers.zv_shaper(float(omega_rad_s), float(damping_ratio))
+    return ImpulseShaper(tuple(amplitudes.tolist()), tuple(times.tolist()))
 
 
 def sway_frequency_speed_mode(gravity_m_s2: float, rope_length_m: float) -> float:
-    """Sway frequency seen under a stiff speed loop, :math:`\\sqrt{g/L}` [rad/s]."""
-    return math.sqrt(gravity_m_s2 / rope_length_m)
+    """Sway frequency seen under a stiff speed loop, :math:`\\sqrt{g/L}` [rad/s].
+
+    :func:`crane_common.shapers.sway_frequency` with the drive's argument order.
+    """
+    return shapers.sway_frequency(rope_length_m, gravity_m_s2)
 
 
 def sway_frequency_force_mode(
@@ -111,10 +116,12 @@ def sway_frequency_force_mode(
     """Sway frequency of a force-driven cart, :math:`\\sqrt{(M+m) g / (M L)}` [rad/s].
 
     ``axis_mass_kg`` is the moving mass of the axis without the payload (trolley for the
-    trolley axis, gantry plus trolley for the gantry axis).
+    trolley axis, gantry plus trolley for the gantry axis); computed by
+    :func:`crane_common.shapers.sway_frequency`.
     """
-    total_kg = axis_mass_kg + payload_mass_kg
-    return math.sqrt(total_kg * gravity_m_s2 / (axis_mass_kg * rope_length_m))
+    return shapers.sway_frequency(
+        rope_length_m, gravity_m_s2, axis_mass_kg=axis_mass_kg, payload_mass_kg=payload_mass_kg
+    )
 
 
 @dataclass(frozen=True)

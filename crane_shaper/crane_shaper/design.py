@@ -21,8 +21,16 @@ from typing import Literal
 
 import numpy as np
 
+from crane_common.shapers import (
+    SHAPERS,
+    get_spec,
+    make_shaper,
+    sway_frequency,
+    validate_damping,
+    validate_frequency,
+)
+
 from .sensitivity import TOLERANCE_SLACK, insensitivity_band, worst_residual
-from .shapers import SHAPERS, get_spec, make_shaper, validate_damping, validate_frequency
 
 DriveMode = Literal["force", "speed"]
 DRIVE_MODES: tuple[str, ...] = ("force", "speed")
@@ -58,7 +66,8 @@ def design_frequency(
     r"""Sway natural frequency [rad/s] the shaper must be tuned to.
 
     ``"speed"``: :math:`\sqrt{g/L}`; ``"force"``: :math:`\sqrt{(M+m) g/(M L)}` (needs both
-    masses). A non-None ``measured_frequency_rad_s`` is validated and returned instead.
+    masses), both by :func:`crane_common.shapers.sway_frequency` once the inputs are
+    validated. A non-None ``measured_frequency_rad_s`` is validated and returned instead.
     """
     mode = validate_drive_mode(drive_mode)
     if measured_frequency_rad_s is not None:
@@ -66,14 +75,14 @@ def design_frequency(
     length = _positive(rope_length_m, "rope_length_m", "m")
     g = _positive(gravity_m_s2, "gravity_m_s2", "m/s^2")
     if mode == "speed":
-        return math.sqrt(g / length)
+        return sway_frequency(length, g)
     if trolley_mass_kg is None or payload_mass_kg is None:
         raise ValueError("drive_mode 'force' needs trolley_mass_kg and payload_mass_kg")
     big_m = _positive(trolley_mass_kg, "trolley_mass_kg", "kg")
     small_m = float(payload_mass_kg)
     if not math.isfinite(small_m) or small_m < 0.0:
         raise ValueError(f"payload_mass_kg must be finite and >= 0 kg, got {payload_mass_kg!r}")
-    return math.sqrt((big_m + small_m) * g / (big_m * length))
+    return sway_frequency(length, g, axis_mass_kg=big_m, payload_mass_kg=small_m)
 
 
 @dataclass(frozen=True)

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from crane_common.shapers import sway_frequency
 from crane_sim import dynamics
 from crane_sim.dynamics import IA, IB, IL, ILD, IVX, IVY, IWA, IWB, IX, IY, N_STATE
 from crane_sim.kernels import Coeffs, Counters, integrate_planar, integrate_spatial
@@ -86,7 +87,7 @@ def natural_frequency(
     Force-driven (free) suspension point of mass :math:`M_a`:
     :math:`\omega = \sqrt{(M_a + m) g / (M_a L)}` (paper 000 Eq. 13; :math:`M_a = M` for the
     trolley axis, :math:`M + M_g` for the gantry axis). Held suspension point (stiff speed
-    loop): :math:`\omega = \sqrt{g / L}`.
+    loop): :math:`\omega = \sqrt{g / L}`. Both by :func:`crane_common.shapers.sway_frequency`.
 
     Parameters
     ----------
@@ -104,9 +105,9 @@ def natural_frequency(
         raise ValueError(f"rope_length={rope_length!r} must be finite and > 0 m")
     g = params.gravity
     if trolley_held:
-        return math.sqrt(g / el)
+        return sway_frequency(el, g)
     big_m = _axis_mass(params, axis)
-    return math.sqrt((big_m + params.payload_mass) * g / (big_m * el))
+    return sway_frequency(el, g, axis_mass_kg=big_m, payload_mass_kg=params.payload_mass)
 
 
 def damping_ratio(
