@@ -49,29 +49,36 @@ SPECS: tuple[ParamSpec, ...] = (
 )
 
 
+# The defaults are written once, in SPECS; the dataclass reads them from there (every crane
+# parameter is a float).
+_DEFAULTS: dict[str, float] = {
+    spec.name.removeprefix(f"{PREFIX}."): float(spec.default) for spec in SPECS
+}
+
+
 @dataclass(frozen=True)
 class CraneDescription:
     """The shared crane description, SI units; validated on construction."""
 
-    trolley_mass: float = 25_000.0
-    payload_mass: float = 30_000.0
-    gantry_mass: float = 150_000.0
-    gravity: float = 9.81
-    trolley_min: float = -17.0
-    trolley_max: float = 37.0
-    gantry_min: float = -50.0
-    gantry_max: float = 50.0
-    rope_min: float = 2.0
-    rope_max: float = 50.0
-    trolley_max_speed: float = 2.0
-    trolley_max_accel: float = 0.3
-    gantry_max_speed: float = 0.75
-    gantry_max_accel: float = 0.2
-    hoist_max_rate: float = 2.0
-    hoist_max_accel: float = 1.0
-    trolley_max_force: float = 60_000.0
-    gantry_max_force: float = 200_000.0
-    max_force_rate: float = 200_000.0
+    trolley_mass: float = _DEFAULTS["trolley_mass"]
+    payload_mass: float = _DEFAULTS["payload_mass"]
+    gantry_mass: float = _DEFAULTS["gantry_mass"]
+    gravity: float = _DEFAULTS["gravity"]
+    trolley_min: float = _DEFAULTS["trolley_min"]
+    trolley_max: float = _DEFAULTS["trolley_max"]
+    gantry_min: float = _DEFAULTS["gantry_min"]
+    gantry_max: float = _DEFAULTS["gantry_max"]
+    rope_min: float = _DEFAULTS["rope_min"]
+    rope_max: float = _DEFAULTS["rope_max"]
+    trolley_max_speed: float = _DEFAULTS["trolley_max_speed"]
+    trolley_max_accel: float = _DEFAULTS["trolley_max_accel"]
+    gantry_max_speed: float = _DEFAULTS["gantry_max_speed"]
+    gantry_max_accel: float = _DEFAULTS["gantry_max_accel"]
+    hoist_max_rate: float = _DEFAULTS["hoist_max_rate"]
+    hoist_max_accel: float = _DEFAULTS["hoist_max_accel"]
+    trolley_max_force: float = _DEFAULTS["trolley_max_force"]
+    gantry_max_force: float = _DEFAULTS["gantry_max_force"]
+    max_force_rate: float = _DEFAULTS["max_force_rate"]
 
     def __post_init__(self) -> None:
         checked(SPECS, {f"{PREFIX}.{f.name}": getattr(self, f.name) for f in fields(self)})
@@ -90,3 +97,9 @@ class CraneDescription:
     def from_parameters(cls, values: dict[str, Any]) -> CraneDescription:
         """Build from a flat dict of ``crane.*`` parameter values (others are ignored)."""
         return cls(**subtree(values, PREFIX))
+
+
+#: The default crane (paper 000's Panamax crane, docs/design.md §3): the one place every core's
+#: dataclass defaults come from (``field: float = DEFAULT_CRANE.trolley_mass``), so no core
+#: writes the 25 t / 30 t / 150 t crane again.
+DEFAULT_CRANE = CraneDescription()

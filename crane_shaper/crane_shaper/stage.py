@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from crane_common.crane import DEFAULT_CRANE
 from crane_shaper.design import DRIVE_MODES, design_frequency
 from crane_shaper.filter import FilterParams, ShapingFilter
 from crane_shaper.shapers import get_spec, validate_damping
@@ -43,19 +44,19 @@ class ShaperConfig:
     damping_ratio: float = 0.0
     frequency_override_rad_s: float = 0.0  # > 0: a measured sway frequency replaces the model
     joystick_timeout_s: float = 0.5
-    trolley_max_speed: float = 2.0
-    trolley_max_accel: float = 0.3
-    gantry_max_speed: float = 0.75
-    gantry_max_accel: float = 0.2
-    hoist_max_rate: float = 2.0
-    hoist_max_accel: float = 1.0
-    trolley_max_force: float = 60_000.0
-    gantry_max_force: float = 200_000.0
-    max_force_rate: float = 200_000.0
-    trolley_mass: float = 25_000.0
-    gantry_mass: float = 150_000.0
-    payload_mass: float = 30_000.0
-    gravity: float = 9.81
+    trolley_max_speed: float = DEFAULT_CRANE.trolley_max_speed
+    trolley_max_accel: float = DEFAULT_CRANE.trolley_max_accel
+    gantry_max_speed: float = DEFAULT_CRANE.gantry_max_speed
+    gantry_max_accel: float = DEFAULT_CRANE.gantry_max_accel
+    hoist_max_rate: float = DEFAULT_CRANE.hoist_max_rate
+    hoist_max_accel: float = DEFAULT_CRANE.hoist_max_accel
+    trolley_max_force: float = DEFAULT_CRANE.trolley_max_force
+    gantry_max_force: float = DEFAULT_CRANE.gantry_max_force
+    max_force_rate: float = DEFAULT_CRANE.max_force_rate
+    trolley_mass: float = DEFAULT_CRANE.trolley_mass
+    gantry_mass: float = DEFAULT_CRANE.gantry_mass
+    payload_mass: float = DEFAULT_CRANE.payload_mass
+    gravity: float = DEFAULT_CRANE.gravity
 
     def __post_init__(self) -> None:
         if self.drive_mode not in DRIVE_MODES:

@@ -24,6 +24,8 @@ import math
 from dataclasses import dataclass
 from typing import Any, Literal
 
+from crane_common.crane import DEFAULT_CRANE
+
 __all__ = ["CraneParams", "FieldSpec", "FIELD_SPECS", "validate_field"]
 
 _INF = math.inf
@@ -160,7 +162,8 @@ FIELD_SPECS: dict[str, FieldSpec] = {
 class CraneParams:
     """Physical and numerical parameters of the crane plant (SI units).
 
-    Defaults are Table 1 of paper 000 (Panamax ship-to-shore crane, Port of Koper).
+    The crane's defaults are the one crane description's, ``crane_common.crane.DEFAULT_CRANE``
+    (Table 1 of paper 000: Panamax ship-to-shore crane, Port of Koper).
     All optional effects are off by default. See :data:`FIELD_SPECS` for every field's
     unit and allowed range.
 
@@ -186,19 +189,19 @@ class CraneParams:
       deterministic given ``wind_seed``.
     """
 
-    trolley_mass: float = 25_000.0  # M [kg] (paper 000 Table 1)
-    payload_mass: float = 30_000.0  # m [kg]
-    gantry_mass: float = 150_000.0  # gantry portal [kg]; moves in y carrying the trolley
-    gravity: float = 9.81  # [m/s^2]
+    trolley_mass: float = DEFAULT_CRANE.trolley_mass  # M [kg] (paper 000 Table 1)
+    payload_mass: float = DEFAULT_CRANE.payload_mass  # m [kg]
+    gantry_mass: float = DEFAULT_CRANE.gantry_mass  # gantry portal [kg]; carries the trolley in y
+    gravity: float = DEFAULT_CRANE.gravity  # [m/s^2]
     rope_length: float = 10.0  # initial rope length [m]
-    trolley_min: float = -17.0  # travel limits [m] (paper 000)
-    trolley_max: float = 37.0
-    gantry_min: float = -50.0
-    gantry_max: float = 50.0
-    rope_min: float = 2.0  # [m]
-    rope_max: float = 50.0  # [m]
-    hoist_max_rate: float = 2.0  # [m/s]
-    hoist_max_accel: float = 1.0  # [m/s^2]
+    trolley_min: float = DEFAULT_CRANE.trolley_min  # travel limits [m] (paper 000)
+    trolley_max: float = DEFAULT_CRANE.trolley_max
+    gantry_min: float = DEFAULT_CRANE.gantry_min
+    gantry_max: float = DEFAULT_CRANE.gantry_max
+    rope_min: float = DEFAULT_CRANE.rope_min  # [m]
+    rope_max: float = DEFAULT_CRANE.rope_max  # [m]
+    hoist_max_rate: float = DEFAULT_CRANE.hoist_max_rate  # [m/s]
+    hoist_max_accel: float = DEFAULT_CRANE.hoist_max_accel  # [m/s^2]
     hoist_time_constant: float = 0.05  # winch speed-loop lag [s]
     sway_damping_ratio: float = 0.0  # viscous sway damping as a damping ratio [1]
     trolley_friction: float = 0.0  # viscous rail friction [N s/m]
