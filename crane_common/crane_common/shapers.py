@@ -98,6 +98,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from crane_common.validation import check_range
+
 #: Vibration tolerance of the EI family [fraction of the unshaped residual].
 EI_VIBRATION_TOLERANCE = 0.05
 #: Longest shaper the limits admit [s]; sets ``min_frequency_rad_s`` of every entry.
@@ -173,28 +175,29 @@ def sway_frequency(
 def validate_frequency(
     natural_frequency_rad_s: float, name: str = "natural_frequency_rad_s", minimum: float = 0.0
 ) -> float:
-    """Return the frequency as float; raise ValueError unless finite and > ``minimum``."""
-    try:
-        value = float(natural_frequency_rad_s)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a number, got {natural_frequency_rad_s!r}") from exc
-    if not math.isfinite(value) or value <= 0.0 or value < minimum:
-        bound = f">= {minimum:g}" if minimum > 0.0 else "> 0"
-        raise ValueError(f"{name} must be finite and {bound} rad/s, got {value!r}")
-    return value
+    """Return the frequency as float; raise ValueError unless finite and > 0 and >= ``minimum``.
+
+    Examples
+    --------
+    >>> validate_frequency(1.5)
+    1.5
+    """
+    if minimum > 0.0:
+        return check_range(name, natural_frequency_rad_s, minimum, unit="rad/s")
+    return check_range(name, natural_frequency_rad_s, 0.0, low_open=True, unit="rad/s")
 
 
 def validate_damping(
     damping_ratio: float, max_damping_ratio: float = 0.99, name: str = "damping_ratio"
 ) -> float:
-    """Return the damping ratio as float; raise ValueError unless in [0, max_damping_ratio]."""
-    try:
-        value = float(damping_ratio)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a number, got {damping_ratio!r}") from exc
-    if not math.isfinite(value) or value < 0.0 or value > max_damping_ratio:
-        raise ValueError(f"{name} must be finite and in [0, {max_damping_ratio:g}], got {value!r}")
-    return value
+    """Return the damping ratio as float; raise ValueError unless in [0, max_damping_ratio].
+
+    Examples
+    --------
+    >>> validate_damping(0.05, 0.9)
+    0.05
+    """
+    return check_range(name, damping_ratio, 0.0, max_damping_ratio)
 
 
 # --------------------------------------------------------------------------- construction
@@ -339,10 +342,9 @@ def ei3_shaper(
 
 
 def _validate_tolerance(vibration_tolerance: float) -> float:
-    v = float(vibration_tolerance)
-    if not math.isfinite(v) or not 0.0 < v < 0.25:
-        raise ValueError(f"vibration_tolerance must be in (0, 0.25), got {vibration_tolerance!r}")
-    return v
+    return check_range(
+        "vibration_tolerance", vibration_tolerance, 0.0, 0.25, low_open=True, high_open=True
+    )
 
 
 # --------------------------------------------------------------------------- the table

@@ -14,7 +14,6 @@ A measured frequency (e.g. from a sway sensor's spectrum) overrides either.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Literal
@@ -29,22 +28,13 @@ from crane_common.shapers import (
     validate_damping,
     validate_frequency,
 )
+from crane_common.validation import check_range
 
 from .sensitivity import TOLERANCE_SLACK, insensitivity_band, worst_residual
 
 DriveMode = Literal["force", "speed"]
 DRIVE_MODES: tuple[str, ...] = ("force", "speed")
 STANDARD_GRAVITY = 9.81  # [m/s^2], as paper 000 Table 1
-
-
-def _positive(value: float, name: str, unit: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a number, got {value!r}") from exc
-    if not math.isfinite(v) or v <= 0.0:
-        raise ValueError(f"{name} must be finite and > 0 {unit}, got {v!r}")
-    return v
 
 
 def validate_drive_mode(drive_mode: str) -> str:
@@ -72,16 +62,14 @@ def design_frequency(
     mode = validate_drive_mode(drive_mode)
     if measured_frequency_rad_s is not None:
         return validate_frequency(measured_frequency_rad_s, "measured_frequency_rad_s")
-    length = _positive(rope_length_m, "rope_length_m", "m")
-    g = _positive(gravity_m_s2, "gravity_m_s2", "m/s^2")
+    length = check_range("rope_length_m", rope_length_m, 0.0, low_open=True, unit="m")
+    g = check_range("gravity_m_s2", gravity_m_s2, 0.0, low_open=True, unit="m/s^2")
     if mode == "speed":
         return sway_frequency(length, g)
     if trolley_mass_kg is None or payload_mass_kg is None:
         raise ValueError("drive_mode 'force' needs trolley_mass_kg and payload_mass_kg")
-    big_m = _positive(trolley_mass_kg, "trolley_mass_kg", "kg")
-    small_m = float(payload_mass_kg)
-    if not math.isfinite(small_m) or small_m < 0.0:
-        raise ValueError(f"payload_mass_kg must be finite and >= 0 kg, got {payload_mass_kg!r}")
+    big_m = check_range("trolley_mass_kg", trolley_mass_kg, 0.0, low_open=True, unit="kg")
+    small_m = check_range("payload_mass_kg", payload_mass_kg, 0.0, unit="kg")
     return sway_frequency(length, g, axis_mass_kg=big_m, payload_mass_kg=small_m)
 
 
@@ -125,10 +113,9 @@ def frequency_band(
     mode the mass does not enter (``mass_tolerance`` is ignored).
     """
     for name, value in (("rope_tolerance", rope_tolerance), ("mass_tolerance", mass_tolerance)):
-        if not math.isfinite(float(value)) or not 0.0 <= float(value) < 1.0:
-            raise ValueError(f"{name} must be in [0, 1), got {value!r}")
+        check_range(name, value, 0.0, 1.0, high_open=True)
     mode = validate_drive_mode(drive_mode)
-    length = _positive(rope_length_m, "rope_length_m", "m")
+    length = check_range("rope_length_m", rope_length_m, 0.0, low_open=True, unit="m")
     kw = {"trolley_mass_kg": trolley_mass_kg, "gravity_m_s2": gravity_m_s2}
 
     def omega(length_factor: float, mass_factor: float) -> float:
@@ -192,9 +179,7 @@ def select_shaper(
         If no candidate meets the tolerance over the band.
     """
     zeta = float(damping_ratio)
-    tol = float(tolerance)
-    if not math.isfinite(tol) or not 0.0 < tol < 1.0:
-        raise ValueError(f"tolerance must be in (0, 1), got {tolerance!r}")
+    tol = check_range("tolerance", tolerance, 0.0, 1.0, low_open=True, high_open=True)
     if design_at not in ("nominal", "optimal"):
         raise ValueError(f"design_at must be 'nominal' or 'optimal', got {design_at!r}")
     names = list(SHAPERS) if kinds is None else [get_spec(k).name for k in kinds]

@@ -31,6 +31,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
+from crane_common.validation import check_range
+
 from .shapers import validate_damping, validate_frequency
 
 #: Relative slack on the tolerance when deciding "inside the band": the one- and three-hump
@@ -128,9 +130,7 @@ def insensitivity_band(
     tolerance and refines each edge with Brent's method to ~1e-12.
     """
     omega_d = validate_frequency(design_omega_rad_s, "design_omega_rad_s")
-    tol = float(tolerance)
-    if not math.isfinite(tol) or not 0.0 < tol < 1.0:
-        raise ValueError(f"tolerance must be in (0, 1), got {tolerance!r}")
+    tol = check_range("tolerance", tolerance, 0.0, 1.0, low_open=True, high_open=True)
     a, t = _as_shaper(amplitudes, times)
     limit = tol * (1.0 + TOLERANCE_SLACK)
 

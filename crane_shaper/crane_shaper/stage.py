@@ -25,6 +25,7 @@ import math
 from dataclasses import dataclass, field
 
 from crane_common.crane import DEFAULT_CRANE
+from crane_common.validation import check_range
 from crane_shaper.design import DRIVE_MODES, design_frequency
 from crane_shaper.filter import FilterParams, ShapingFilter
 from crane_shaper.shapers import get_spec, validate_damping
@@ -66,12 +67,12 @@ class ShaperConfig:
         spec = get_spec(self.kind)
         validate_damping(self.damping_ratio, spec.max_damping_ratio, "damping_ratio")
         for name, value in vars(self).items():
-            if isinstance(value, float) and not math.isfinite(value):
-                raise ValueError(f"{name} must be finite, got {value}")
-        if self.frequency_override_rad_s < 0.0:
-            raise ValueError("frequency_override_rad_s must be >= 0 (0: use the model)")
-        if self.control_period_s <= 0.0 or self.joystick_timeout_s <= 0.0:
-            raise ValueError("control_period_s and joystick_timeout_s must be > 0")
+            if isinstance(value, float):
+                check_range(name, value)  # finite; the crane's own ranges are checked upstream
+        # 0 means: no measured frequency, use the model's
+        check_range("frequency_override_rad_s", self.frequency_override_rad_s, 0.0, unit="rad/s")
+        check_range("control_period_s", self.control_period_s, 0.0, low_open=True, unit="s")
+        check_range("joystick_timeout_s", self.joystick_timeout_s, 0.0, low_open=True, unit="s")
 
     def axis_rate(self, axis: str) -> float:
         """Rate limit of a demand fraction [1/s]: a_max / v_max, or F'_max / F_max."""

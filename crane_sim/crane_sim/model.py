@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from crane_common.shapers import sway_frequency
+from crane_common.validation import check_range
 from crane_sim import dynamics
 from crane_sim.dynamics import IA, IB, IL, ILD, IVX, IVY, IWA, IWB, IX, IY, N_STATE
 from crane_sim.kernels import Coeffs, Counters, integrate_planar, integrate_spatial
@@ -101,8 +102,7 @@ def natural_frequency(
         ``"trolley"`` (x) or ``"gantry"`` (y).
     """
     el = params.rope_length if rope_length is None else float(rope_length)
-    if not (math.isfinite(el) and el > 0.0):
-        raise ValueError(f"rope_length={rope_length!r} must be finite and > 0 m")
+    check_range("rope_length", el, 0.0, low_open=True, unit="m")
     g = params.gravity
     if trolley_held:
         return sway_frequency(el, g)

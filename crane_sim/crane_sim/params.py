@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 from crane_common.crane import DEFAULT_CRANE
+from crane_common.validation import range_reason
 
 __all__ = ["CraneParams", "FieldSpec", "FIELD_SPECS", "validate_field"]
 
@@ -73,15 +74,16 @@ class FieldSpec:
             return None
         if isinstance(value, bool) or not isinstance(value, int | float):
             return f"{name}={value!r} must be a number in {self.range_text()}"
-        if self.kind == "int" and not isinstance(value, int):
-            return f"{name}={value!r} must be an integer in {self.range_text()}"
-        if not math.isfinite(value):
-            return f"{name}={value!r} is not finite; allowed {self.range_text()}"
-        too_low = value <= self.low if self.low_open else value < self.low
-        too_high = value >= self.high if self.high_open else value > self.high
-        if too_low or too_high:
-            return f"{name}={value!r} is outside the allowed range {self.range_text()}"
-        return None
+        return range_reason(
+            name,
+            value,
+            self.low,
+            self.high,
+            low_open=self.low_open,
+            high_open=self.high_open,
+            integer=self.kind == "int",
+            unit="" if self.unit == "1" else self.unit,
+        )
 
 
 def _fmt(x: float) -> str:
