@@ -13,12 +13,12 @@ Freshness. A reference is *fresh* at time ``now`` when ``now - stamp <= command_
 so are references older than the newest one of the same source (out of order) and, if the
 caller passes its ``now_s``, references already stale on arrival.
 
-Operator active. The shaper's reference carries no enable flag, so the operator is taken to
-be demanding motion when the shaper reference is fresh, not explicitly disabled
-(``Reference.enabled is not False``) and *moving*: any of ``|v|`` (trolley, gantry, rope
-rate) above ``velocity_threshold_m_s`` or ``|a|`` (trolley, gantry) above
-``acceleration_threshold_m_s2``. A node that does know the joystick's dead-man state can
-pass it as ``enabled``.
+Operator active. The operator is taken to be demanding motion when the shaper reference is
+fresh, not explicitly inactive (``Reference.active is not False``; None: the sender does not
+say) and *moving*: any of ``|v|`` (trolley, gantry, rope rate) above
+``velocity_threshold_m_s`` or ``|a|`` (trolley, gantry) above
+``acceleration_threshold_m_s2``. The shaper says ``active`` from the joystick's dead-man and
+its own motion (:class:`crane_common.reference.Reference`).
 
 Ownership.
 1. An active operator takes over at once. If a move owned the drive and was moving, the
@@ -51,6 +51,8 @@ import math
 from dataclasses import dataclass, field, fields
 from typing import Any
 
+# the one reference type (crane_common.reference), re-exported for the drive's users
+from crane_common.reference import Reference as Reference
 from crane_drive._validation import check_range, replace_checked
 
 
@@ -81,49 +83,6 @@ class StopReason(enum.StrEnum):
 
 #: diagnostic_msgs/DiagnosticStatus levels
 DIAG_OK, DIAG_WARN, DIAG_ERROR = 0, 1, 2
-
-
-@dataclass(frozen=True)
-class Reference:
-    """A velocity reference (VelocityReference fields) with its stamp [s]."""
-
-    stamp_s: float
-    trolley_velocity: float = 0.0  #: [m/s]
-    trolley_acceleration: float = 0.0  #: [m/s^2]
-    gantry_velocity: float = 0.0  #: [m/s]
-    gantry_acceleration: float = 0.0  #: [m/s^2]
-    rope_rate: float = 0.0  #: [m/s], + lengthens
-    enabled: bool | None = None  #: explicit enable if the sender knows it, else None
-
-    def values(self) -> tuple[float, ...]:
-        """Stamp and numeric fields (for the finiteness check)."""
-        return (
-            self.stamp_s,
-            self.trolley_velocity,
-            self.trolley_acceleration,
-            self.gantry_velocity,
-            self.gantry_acceleration,
-            self.rope_rate,
-        )
-
-    def is_finite(self) -> bool:
-        """True when no field is NaN or infinite."""
-        return all(math.isfinite(float(v)) for v in self.values())
-
-    def at_rest(self, velocity_threshold: float) -> bool:
-        """All velocities (trolley, gantry, rope rate) at or below the threshold."""
-        return (
-            max(abs(self.trolley_velocity), abs(self.gantry_velocity), abs(self.rope_rate))
-            <= velocity_threshold
-        )
-
-    def moving(self, velocity_threshold: float, acceleration_threshold: float) -> bool:
-        """Any velocity above its threshold or any acceleration above its threshold."""
-        return (
-            not self.at_rest(velocity_threshold)
-            or max(abs(self.trolley_acceleration), abs(self.gantry_acceleration))
-            > acceleration_threshold
-        )
 
 
 @dataclass(frozen=True)
@@ -265,7 +224,7 @@ class Arbiter:
             self._traj_locked = False
         traj_ok = traj is not None and not self._traj_locked
         traj_moving = traj_ok and traj.moving(vth, ath)  # type: ignore[union-attr]
-        op_active = op is not None and op.enabled is not False and op.moving(vth, ath)
+        op_active = op is not None and op.active is not False and op.moving(vth, ath)
 
         last_traj = self._latest.get(Source.TRAJECTORY)
         move_was_moving = (
@@ -324,7 +283,7 @@ class Arbiter:
                 state_fresh
                 and ref is not None
                 and ref.stamp_s > self._stop_start_s
-                and ref.enabled is not False
+                and ref.active is not False
             ):
                 self._stop_active = False
                 self._stop_complete = False

@@ -24,6 +24,7 @@ from rclpy.node import Node
 
 from crane_common import crane as crane_desc
 from crane_common.lockstep import AnswerCache, StepBarrier
+from crane_common.reference import Reference
 from crane_common.ros import (
     CONTROL_PUB_QOS,
     CONTROL_QOS,
@@ -40,23 +41,10 @@ from crane_common.ros import (
     wall_timer,
 )
 from crane_common.stamps import NS_PER_S, stamp_ns
-from crane_drive.arbitration import Reference
 from crane_drive.bridge import BridgeParams, DriveBridge, DriveState
 from crane_drive.config import NODE_SPECS, SOURCES, build_params
 from crane_drive.messages import estimate_message, to_reading
 from crane_interfaces.msg import DriveForce, SwayAngle, TrolleyState, VelocityReference
-
-
-def to_reference(msg: VelocityReference) -> Reference:
-    return Reference(
-        stamp_s=stamp_ns(msg.header.stamp) / NS_PER_S,
-        trolley_velocity=msg.trolley_velocity,
-        trolley_acceleration=msg.trolley_acceleration,
-        gantry_velocity=msg.gantry_velocity,
-        gantry_acceleration=msg.gantry_acceleration,
-        rope_rate=msg.rope_rate,
-        enabled=msg.active,
-    )
 
 
 def to_state(msg: TrolleyState) -> DriveState:
@@ -140,7 +128,7 @@ class DriveNode(Node):
         # stale after command_timeout and the watchdog (or the other source) takes over. In
         # lockstep the step still goes on.
         if self._writer_guards[name].accepts():
-            self.bridge.on_reference(SOURCES[name], to_reference(msg))
+            self.bridge.on_reference(SOURCES[name], Reference.from_msg(msg))
         self._answer(self._barrier.offer(name, stamp_ns(msg.header.stamp), msg, wall_now()))
 
     def _on_sway(self, msg: SwayAngle) -> None:

@@ -143,7 +143,7 @@ def test_timeout_stop_and_resume_only_on_a_command_sent_after_the_stop() -> None
     assert arb.decide(stop_start + 0.15).status is DriveStatus.STOPPED
     # an explicitly disabled command does not resume either
     arb.on_state(1.01)
-    arb.on_reference(Source.SHAPER, _ref(1.01, enabled=False))
+    arb.on_reference(Source.SHAPER, _ref(1.01, active=False))
     assert arb.decide(1.01).status is DriveStatus.STOPPED
     # a fresh, enabled command does
     arb.on_state(1.02)
@@ -207,7 +207,7 @@ def test_explicit_enable_flag_defines_operator_activity() -> None:
         0.3,
         lambda t: [
             (Source.TRAJECTORY, _ref(t, v=1.0)),
-            (Source.SHAPER, _ref(t, v=0.5, enabled=False)),
+            (Source.SHAPER, _ref(t, v=0.5, active=False)),
         ],
     )
     assert all(d.source is Source.TRAJECTORY for d in ds)

@@ -257,7 +257,7 @@ def test_bridge_warns_while_the_loop_is_out_and_counts_on_diagnostics():
     for k in range(300):
         t = 0.01 * k
         bridge.on_state(DriveState(t, rope_length=10.0))
-        bridge.on_reference(Source.SHAPER, Reference(t, enabled=False))
+        bridge.on_reference(Source.SHAPER, Reference(t, active=False))
         if 100 <= k < 200 and k % 5 == 0:  # the camera sees the load for one second
             bridge.on_sway(SwayReading(t, 1e-4 * math.sin(k), 0.0, age_s=0.0))
         cmd = bridge.step(t)

@@ -174,17 +174,8 @@ class ShaperNode(Node):
                 # timed out holds the demand taken last (and the joystick timeout runs).
                 self._take_guarded(self._joystick_guard, _demand(joy))
             ref = self.stage.step(step.stamp_ns / NS_PER_S, state.rope_length)
-            msg = VelocityReference(
-                trolley_velocity=ref.trolley_velocity,
-                trolley_acceleration=ref.trolley_acceleration,
-                gantry_velocity=ref.gantry_velocity,
-                gantry_acceleration=ref.gantry_acceleration,
-                rope_rate=ref.rope_rate,
-                source="shaper",
-                active=ref.active,
-            )
-            msg.header.stamp = state.header.stamp
-            msg.header.frame_id = state.header.frame_id
+            # stamped with the state's own stamp: the answer matches its step exactly
+            msg = ref.to_msg("shaper", state.header.stamp, state.header.frame_id)
             self._pub.publish(msg)
             self._answers.store(step.stamp_ns, (self._pub, msg))
 

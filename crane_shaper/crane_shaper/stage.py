@@ -25,6 +25,7 @@ import math
 from dataclasses import dataclass, field
 
 from crane_common.crane import DEFAULT_CRANE
+from crane_common.reference import Reference as Reference  # the one type, re-exported
 from crane_common.validation import check_range
 from crane_shaper.design import DRIVE_MODES, design_frequency
 from crane_shaper.filter import FilterParams, ShapingFilter
@@ -101,16 +102,6 @@ class Demand:
     gantry: float = 0.0
     hoist: float = 0.0
     enable: bool = False
-
-
-@dataclass(frozen=True)
-class Reference:
-    trolley_velocity: float = 0.0  # [m/s]
-    trolley_acceleration: float = 0.0  # [m/s^2]
-    gantry_velocity: float = 0.0
-    gantry_acceleration: float = 0.0
-    rope_rate: float = 0.0  # [m/s], + lengthens
-    active: bool = False  # the operator is driving, or a shaped motion is still running out
 
 
 @dataclass
@@ -241,10 +232,11 @@ class ShaperStage:
             getattr(demand, a) != 0.0 for a in ("trolley", "gantry", "hoist")
         )
         return Reference(
+            stamp_s=now_s,
             trolley_velocity=out["trolley"][0],
             trolley_acceleration=out["trolley"][1],
             gantry_velocity=out["gantry"][0],
             gantry_acceleration=out["gantry"][1],
             rope_rate=hoist.value * self.config.hoist_max_rate,
-            active=operator or moving,
+            active=operator or moving,  # the operator drives, or a shaped motion runs out
         )
