@@ -118,7 +118,6 @@ __all__ = [
     "linearized_planar_rhs",
     "load_position",
     "paper_planar_rhs",
-    "planar_accelerations",
     "state_derivative",
 ]
 
@@ -361,8 +360,11 @@ def accelerations(
     r"""Closed-form accelerations :math:`(\ddot x, \ddot y, \ddot\alpha, \ddot\beta)`.
 
     The equations are in the module docstring. Every argument may be a float (``xp=math``)
-    or a numpy array (``xp=numpy``, elementwise: the vectorized path). Terms whose
-    coefficient is a plain scalar zero are skipped, which changes nothing but the cost.
+    or a numpy array (``xp=numpy``, elementwise). Terms whose coefficient is a plain scalar
+    zero are skipped, which changes nothing but the cost. This is the readable reference,
+    checked against the Lagrangian, from which the plants' outputs take their
+    accelerations; both plants integrate :func:`crane_sim.eom.spatial_rhs` (the same
+    equations in the fast paths' operation order; a test holds the two equal).
 
     Parameters
     ----------
@@ -446,70 +448,6 @@ def accelerations(
     alpha_acc = (a_alpha - ca * x_acc) / (rope * cb)
     beta_acc = (a_beta + sbsa * x_acc - cb * y_acc) / rope
     return x_acc, y_acc, alpha_acc, beta_acc
-
-
-def planar_accelerations(
-    x_rate: Any,
-    alpha: Any,
-    alpha_rate: Any,
-    rope: Any,
-    rope_rate: Any,
-    rope_accel: Any,
-    force_x: Any,
-    *,
-    trolley_mass: Any,
-    payload_mass: Any,
-    gravity: Any,
-    trolley_friction: Any = 0.0,
-    damping_ratio: Any = 0.0,
-    wind_x: Any = 0.0,
-    xp: ModuleType = math,
-    trig: tuple[Any, Any] | None = None,
-) -> tuple[Any, Any]:
-    r""":func:`accelerations` on the invariant plane :math:`\beta=\dot\beta=\dot y=0`.
-
-    With no y forcing the spatial equations keep :math:`\beta \equiv 0` and reduce to
-
-    .. math::
-
-        \ddot x = \frac{R_x - m c_\alpha A_\alpha}{M + m s_\alpha^2},\qquad
-        \ddot\alpha = \frac{A_\alpha - c_\alpha \ddot x}{\ell},\qquad
-        A_\alpha = -g s_\alpha - (2\dot\ell + k_d\ell)\dot\alpha + W_x c_\alpha/m,
-
-    :math:`R_x = F_x - b_x\dot x + W_x - m(\ddot\ell s_\alpha + 2\dot\ell c_\alpha\dot\alpha
-    - \ell s_\alpha\dot\alpha^2)`: paper 000 Eqs. (9)-(10) plus hoist, damping, friction
-    and wind.
-
-    Returns
-    -------
-    (x_acc [m/s^2], alpha_acc [rad/s^2])
-    """
-    m = payload_mass
-    g = gravity
-    sa, ca = (xp.sin(alpha), xp.cos(alpha)) if trig is None else trig
-    s2 = sa * sa
-    a_alpha = -g * sa
-    r_x = m * rope * sa * (alpha_rate * alpha_rate)
-    brake = None
-    if not _zero(rope_rate):
-        brake = 2.0 * rope_rate
-        r_x = r_x - 2.0 * m * rope_rate * ca * alpha_rate
-    if not _zero(damping_ratio):
-        kdl = 2.0 * damping_ratio * xp.sqrt(g / rope) * rope
-        brake = kdl if brake is None else brake + kdl
-    if brake is not None:
-        a_alpha = a_alpha - brake * alpha_rate
-    if not _zero(wind_x):
-        a_alpha = a_alpha + wind_x * ca / m
-        r_x = r_x + wind_x
-    if not _zero(force_x):
-        r_x = r_x + force_x
-    if not _zero(trolley_friction):
-        r_x = r_x - trolley_friction * x_rate
-    if not _zero(rope_accel):
-        r_x = r_x - m * rope_accel * sa
-    x_acc = (r_x - m * ca * a_alpha) / (trolley_mass + m * s2)
-    return x_acc, (a_alpha - ca * x_acc) / rope
 
 
 def hoist_acceleration(

@@ -1,22 +1,17 @@
 """Scalar fixed-step RK4 kernels of the crane plant, in plain Python float math.
 
-Why a hand-written kernel: one control step of the plant is a few hundred floating-point
-operations on ten numbers, where numpy's per-call overhead (about 1 us) would dominate.
-Plain floats in local variables run a 60 s scenario at dt = 1 ms (60 000 RK4 steps) in
-a fraction of a second.
-
-The right-hand side is the closed form of :func:`crane_sim.dynamics.accelerations` and
-:func:`crane_sim.dynamics.hoist_acceleration`, written out again for speed; the tests check
-the two against each other (and the closed form against the Lagrangian) to round-off.
+Why plain floats: one control step of the plant is a few hundred floating-point operations
+on ten numbers, where numpy's per-call overhead (about 1 us) would dominate. The loops run
+code generated from the one definition of the equations of motion (:mod:`crane_sim.eom`,
+by :func:`crane_sim.codegen.make_loop`), with the RK4 step and the right-hand side in local
+variables.
 
 Two kernels:
 
-* :func:`integrate_spatial` - the full three-axis model;
-* :func:`integrate_planar` - the same equations restricted to the invariant subspace
-  ``beta = beta_rate = y_rate = 0`` with no y forcing, where they are exactly paper 000's
-  trolley-pendulum with a hoist. The plant uses it whenever that subspace holds (it is
-  invariant: the spatial kernel keeps beta exactly zero there too), because it is twice
-  as fast.
+* :func:`integrate_spatial` - the full three-axis model (:func:`crane_sim.eom.spatial_rhs`);
+* :func:`integrate_planar` - the invariant subspace ``beta = beta_rate = y_rate = 0`` with
+  no y forcing, paper 000's trolley-pendulum with a hoist (:func:`crane_sim.eom.planar_rhs`).
+  The plant uses it whenever that subspace holds, because it is twice as fast.
 
 After every step the kernels apply the hard constraints: the rope stops at its limits and,
 with end stops on, the travel is clamped at its limits. A stop is an impulse on one axis;
@@ -27,10 +22,14 @@ the load).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections import deque
-from typing import NamedTuple
+from types import ModuleType
+from typing import Any, NamedTuple
 
+from crane_sim import eom
+from crane_sim.codegen import make_loop
 from crane_sim.dynamics import ROPE_FLOOR, ROPE_SNAP
 from crane_sim.params import CraneParams
 
@@ -107,6 +106,7 @@ def impulse_response(
     trolley_mass: float,
     gantry_mass: float,
     payload_mass: float,
+    xp: ModuleType = math,
 ) -> tuple[float, float, float, float]:
     r"""Velocity change :math:`\Delta\dot q = M(q)^{-1}(f_x, f_y, 0, 0)` for a generalized
     impulse on the x, y coordinates [N s].
@@ -114,10 +114,11 @@ def impulse_response(
     The angle rows of :math:`M \Delta\dot q = f` give
     :math:`\Delta\dot\alpha = -c_\alpha\Delta\dot x/(\ell c_\beta)`,
     :math:`\Delta\dot\beta = (s_\beta s_\alpha\Delta\dot x - c_\beta\Delta\dot y)/\ell`;
-    what is left is the 2x2 Schur system of :func:`crane_sim.dynamics.accelerations`.
+    what is left is the 2x2 Schur system of :func:`crane_sim.eom.spatial_rhs`. Floats
+    (``xp=math``) or arrays of scenarios (``xp=numpy``, the batch).
     """
     m = payload_mass
-    sa, ca, sb, cb = math.sin(alpha), math.cos(alpha), math.sin(beta), math.cos(beta)
+    sa, ca, sb, cb = xp.sin(alpha), xp.cos(alpha), xp.sin(beta), xp.cos(beta)
     a11 = trolley_mass + m * sa * sa * cb * cb
     a12 = m * sb * sa * cb
     a22 = trolley_mass + gantry_mass + m * sb * sb
@@ -177,6 +178,96 @@ def _constrain(s: list[float], k: Coeffs, cnt: Counters) -> None:
     s[:] = [x, y, a, b, rope, vx, vy, wa, wb, ld]
 
 
+_STATE = ("x", "y", "a", "b", "rope", "vx", "vy", "wa", "wb", "ld")
+_RECORD = ("a", "b", "wa", "wb")
+_INLINE = {"winch_acceleration": eom.winch_acceleration, "cos_of": eom.cos_exact}
+# After a step the constraints apply only when a limit is near or a contact holds (cheap
+# comparisons of locals, so the common step pays no call).
+_SPATIAL_GUARD = (
+    "rope < r_lo_snap or rope > r_hi_snap"
+    " or (stops and not (x_lo < x < x_hi and y_lo < y < y_hi))"
+    " or contact[0] or contact[1] or contact[2]"
+)
+_PLANAR_GUARD = (
+    "rope < r_lo_snap or rope > r_hi_snap or (stops and not (x_lo < x < x_hi))"
+    " or contact[0] or contact[2]"
+)
+
+
+def _plant_values(k: Coeffs) -> dict[str, Any]:
+    """The constants of the definitions in :mod:`crane_sim.eom` and the loop for plant ``k``."""
+    m, g = k.payload_mass, k.gravity
+    h = k.dt
+    h6 = h / 6.0
+    return {
+        "g": g,
+        "m": m,
+        "inv_m": 1.0 / m,
+        "big_m": k.trolley_mass,
+        "myy": k.trolley_mass + k.gantry_mass,
+        "cx": k.trolley_friction,
+        "cy": k.gantry_friction,
+        "zk": 2.0 * k.damping_ratio * math.sqrt(g),  # k_d = zk / sqrt(l) = 2 zeta sqrt(g/l)
+        "amax": k.hoist_max_accel,
+        "inv_tau": 1.0 / k.hoist_time_constant,
+        "inv_4tau": 1.0 / (4.0 * k.hoist_time_constant),
+        "r_lo": k.rope_lo,
+        "r_hi": k.rope_hi,
+        "r_lo_snap": k.rope_lo + ROPE_SNAP,
+        "r_hi_snap": k.rope_hi - ROPE_SNAP,
+        "stops": k.end_stops,
+        "x_lo": k.trolley_min,
+        "x_hi": k.trolley_max,
+        "y_lo": k.gantry_min,
+        "y_hi": k.gantry_max,
+        "constrain": _constrain,
+        "k": k,
+        "h": h,
+        "h2": 0.5 * h,
+        "h6": h6,
+        "hh6": h * h6,
+    }
+
+
+@functools.lru_cache(maxsize=256)
+def _binder(k: Coeffs, planar: bool, hoist_on: bool, gusty: bool) -> Any:
+    """``bind(force..., wind..., v_cmd)`` of the generated loop for plant ``k``."""
+    flags = {
+        # A winch at rest under a zero command stays at rest exactly (its acceleration is
+        # zero at every stage): its terms are left out then, like the damper's without one.
+        "hoist_on": hoist_on,
+        "damped": k.damping_ratio != 0.0,
+        "limits": k.rope_limits,
+    }
+    if planar:
+        return make_loop(
+            eom.planar_rhs,
+            pos=("x", "a", "rope"),
+            vel=("vx", "wa", "ld"),
+            state=_STATE,
+            record=_RECORD,
+            guard=_PLANAR_GUARD,
+            flags=flags,
+            plant=_plant_values(k),
+            per_call=("force_x", "wind_x", "v_cmd"),
+            gusts=("wind_x",) if gusty else (),
+            inline=_INLINE,
+        )
+    return make_loop(
+        eom.spatial_rhs,
+        pos=("x", "y", "a", "b", "rope"),
+        vel=("vx", "vy", "wa", "wb", "ld"),
+        state=_STATE,
+        record=_RECORD,
+        guard=_SPATIAL_GUARD,
+        flags=flags,
+        plant=_plant_values(k),
+        per_call=("force_x", "force_y", "wind_x", "wind_y", "v_cmd"),
+        gusts=("wind_x", "wind_y") if gusty else (),
+        inline=_INLINE,
+    )
+
+
 def integrate_spatial(
     s: list[float],
     n_steps: int,
@@ -196,133 +287,13 @@ def integrate_spatial(
     Inputs are held over the call. ``wind_x``/``wind_y`` is the steady wind on the load [N];
     ``gust_x``/``gust_y`` (if given, ``n_steps`` values) add a gust force held per step.
     ``record`` (if given) receives ``(alpha, beta, alpha_rate, beta_rate)`` after each step.
+    The step is RK4 of :func:`crane_sim.eom.spatial_rhs`, generated with exactly the
+    definition's operations (:func:`crane_sim.codegen.make_loop`).
     """
-    sin, cos, sqrt = math.sin, math.cos, math.sqrt
-    big_m, big_mg, m, g = k.trolley_mass, k.gantry_mass, k.payload_mass, k.gravity
-    cx, cy = k.trolley_friction, k.gantry_friction
-    zk = 2.0 * k.damping_ratio * sqrt(g)  # kd = zk / sqrt(L) = 2 zeta sqrt(g / L)
-    amax, inv_tau = k.hoist_max_accel, 1.0 / k.hoist_time_constant
     v_cmd = min(max(hoist_rate, -k.hoist_max_rate), k.hoist_max_rate)
-    limits, r_lo, r_hi = k.rope_limits, k.rope_lo, k.rope_hi
-    r_lo_snap, r_hi_snap = r_lo + ROPE_SNAP, r_hi - ROPE_SNAP
-    inv_4tau = 1.0 / (4.0 * k.hoist_time_constant)
-    # A winch at rest under a zero command stays at rest exactly (ldd = 0 at every stage):
-    # its terms are skipped then, like the damper's when there is none.
     hoist_on = not (v_cmd == 0.0 and s[9] == 0.0)
-    damped = zk != 0.0
-    inv_m = 1.0 / m
-    myy = big_m + big_mg
-    h = k.dt
-    h2 = 0.5 * h
-    h6 = h / 6.0
-    stops = k.end_stops
-    x_lo, x_hi, y_lo, y_hi = k.trolley_min, k.trolley_max, k.gantry_min, k.gantry_max
-    contact = cnt.in_contact
-    wx, wy = wind_x, wind_y
-
-    def f(vx, vy, a, b, wa, wb, rope, ld):  # noqa: ANN001, ANN202 - hot path
-        if hoist_on:
-            if limits:  # braking onto the rope limits, see dynamics.hoist_acceleration
-                d_hi = r_hi - rope if rope < r_hi else 0.0
-                d_lo = rope - r_lo if rope > r_lo else 0.0
-                v = min(v_cmd, sqrt(amax * d_hi), d_hi * inv_4tau)
-                v = max(v, -sqrt(amax * d_lo), -d_lo * inv_4tau)
-            else:
-                v = v_cmd
-            ldd = (v - ld) * inv_tau
-            if ldd > amax:
-                ldd = amax
-            elif ldd < -amax:
-                ldd = -amax
-        else:
-            ldd = 0.0
-        sa = sin(a)
-        ca = cos(a)
-        sb = sin(b)
-        cb = cos(b)
-        wa2 = wa * wa
-        wb2 = wb * wb
-        wab = wa * wb
-        sbsa = sb * sa
-        d = 2.0 * ld + zk / sqrt(rope) * rope if damped else 2.0 * ld
-        aa = -g * sa - d * cb * wa + 2.0 * rope * sb * wab + wx * ca * inv_m
-        ab = -g * sb * ca - rope * sb * cb * wa2 - d * wb + (wy * cb - wx * sbsa) * inv_m
-        rx = (
-            force_x
-            - cx * vx
-            + wx
-            - m
-            * (
-                ldd * cb * sa
-                + 2.0 * ld * (cb * ca * wa - sbsa * wb)
-                - rope * (cb * sa * (wa2 + wb2) + 2.0 * sb * ca * wab)
-            )
-        )
-        ry = force_y - cy * vy + wy - m * (ldd * sb + 2.0 * ld * cb * wb - rope * sb * wb2)
-        a11 = big_m + m * sa * sa * cb * cb
-        a12 = m * sbsa * cb
-        a22 = myy + m * sb * sb
-        b1 = rx - m * ca * aa + m * sbsa * ab
-        b2 = ry - m * cb * ab
-        inv_det = 1.0 / (a11 * a22 - a12 * a12)
-        ax = (b1 * a22 - a12 * b2) * inv_det
-        ay = (a11 * b2 - a12 * b1) * inv_det
-        return ax, ay, (aa - ca * ax) / (rope * cb), (ab + sbsa * ax - cb * ay) / rope, ldd
-
-    x, y, a, b, rope, vx, vy, wa, wb, ld = s
-    for i in range(n_steps):
-        if gust_x is not None:
-            wx = wind_x + gust_x[i]
-            wy = wind_y + gust_y[i]
-        k1x, k1y, k1a, k1b, k1l = f(vx, vy, a, b, wa, wb, rope, ld)
-        vx2 = vx + h2 * k1x
-        vy2 = vy + h2 * k1y
-        wa2 = wa + h2 * k1a
-        wb2 = wb + h2 * k1b
-        ld2 = ld + h2 * k1l
-        k2x, k2y, k2a, k2b, k2l = f(
-            vx2, vy2, a + h2 * wa, b + h2 * wb, wa2, wb2, rope + h2 * ld, ld2
-        )
-        vx3 = vx + h2 * k2x
-        vy3 = vy + h2 * k2y
-        wa3 = wa + h2 * k2a
-        wb3 = wb + h2 * k2b
-        ld3 = ld + h2 * k2l
-        k3x, k3y, k3a, k3b, k3l = f(
-            vx3, vy3, a + h2 * wa2, b + h2 * wb2, wa3, wb3, rope + h2 * ld2, ld3
-        )
-        vx4 = vx + h * k3x
-        vy4 = vy + h * k3y
-        wa4 = wa + h * k3a
-        wb4 = wb + h * k3b
-        ld4 = ld + h * k3l
-        k4x, k4y, k4a, k4b, k4l = f(
-            vx4, vy4, a + h * wa3, b + h * wb3, wa4, wb4, rope + h * ld3, ld4
-        )
-        x += h6 * (vx + 2.0 * (vx2 + vx3) + vx4)
-        y += h6 * (vy + 2.0 * (vy2 + vy3) + vy4)
-        a += h6 * (wa + 2.0 * (wa2 + wa3) + wa4)
-        b += h6 * (wb + 2.0 * (wb2 + wb3) + wb4)
-        rope += h6 * (ld + 2.0 * (ld2 + ld3) + ld4)
-        vx += h6 * (k1x + 2.0 * (k2x + k3x) + k4x)
-        vy += h6 * (k1y + 2.0 * (k2y + k3y) + k4y)
-        wa += h6 * (k1a + 2.0 * (k2a + k3a) + k4a)
-        wb += h6 * (k1b + 2.0 * (k2b + k3b) + k4b)
-        ld += h6 * (k1l + 2.0 * (k2l + k3l) + k4l)
-        if (
-            rope < r_lo_snap
-            or rope > r_hi_snap
-            or (stops and not (x_lo < x < x_hi and y_lo < y < y_hi))
-            or contact[0]
-            or contact[1]
-            or contact[2]
-        ):
-            st = [x, y, a, b, rope, vx, vy, wa, wb, ld]
-            _constrain(st, k, cnt)
-            x, y, a, b, rope, vx, vy, wa, wb, ld = st
-        if record is not None:
-            record.append((a, b, wa, wb))
-    s[:] = [x, y, a, b, rope, vx, vy, wa, wb, ld]
+    bind = _binder(k, False, hoist_on, gust_x is not None)
+    bind(force_x, force_y, wind_x, wind_y, v_cmd)(n_steps, s, record, cnt, gust_x, gust_y)
 
 
 def integrate_planar(
@@ -339,85 +310,10 @@ def integrate_planar(
     """:func:`integrate_spatial` restricted to ``beta = beta_rate = y_rate = 0``, no y force.
 
     The caller guarantees the restriction (the plant checks it before every call); y, beta
-    and their rates stay exactly as they are.
+    and their rates stay exactly as they are. The step is RK4 of
+    :func:`crane_sim.eom.planar_rhs`.
     """
-    sin, cos, sqrt = math.sin, math.cos, math.sqrt
-    big_m, m, g = k.trolley_mass, k.payload_mass, k.gravity
-    cx = k.trolley_friction
-    zk = 2.0 * k.damping_ratio * sqrt(g)
-    amax, inv_tau = k.hoist_max_accel, 1.0 / k.hoist_time_constant
     v_cmd = min(max(hoist_rate, -k.hoist_max_rate), k.hoist_max_rate)
-    limits, r_lo, r_hi = k.rope_limits, k.rope_lo, k.rope_hi
-    r_lo_snap, r_hi_snap = r_lo + ROPE_SNAP, r_hi - ROPE_SNAP
-    inv_4tau = 1.0 / (4.0 * k.hoist_time_constant)
-    # A winch at rest under a zero command stays at rest exactly (ldd = 0 at every stage):
-    # its terms are skipped then, like the damper's when there is none.
     hoist_on = not (v_cmd == 0.0 and s[9] == 0.0)
-    damped = zk != 0.0
-    inv_m = 1.0 / m
-    h = k.dt
-    h2 = 0.5 * h
-    h6 = h / 6.0
-    wx = wind_x
-    stops, x_lo, x_hi = k.end_stops, k.trolley_min, k.trolley_max
-
-    def f(vx, a, wa, rope, ld):  # noqa: ANN001, ANN202 - hot path
-        if hoist_on:
-            if limits:  # braking onto the rope limits, see dynamics.hoist_acceleration
-                d_hi = r_hi - rope if rope < r_hi else 0.0
-                d_lo = rope - r_lo if rope > r_lo else 0.0
-                v = min(v_cmd, sqrt(amax * d_hi), d_hi * inv_4tau)
-                v = max(v, -sqrt(amax * d_lo), -d_lo * inv_4tau)
-            else:
-                v = v_cmd
-            ldd = (v - ld) * inv_tau
-            if ldd > amax:
-                ldd = amax
-            elif ldd < -amax:
-                ldd = -amax
-        else:
-            ldd = 0.0
-        sa = sin(a)
-        ca = cos(a)
-        d = 2.0 * ld + zk / sqrt(rope) * rope if damped else 2.0 * ld
-        aa = -g * sa - d * wa + wx * ca * inv_m
-        rx = force_x - cx * vx + wx - m * (ldd * sa + 2.0 * ld * ca * wa - rope * sa * wa * wa)
-        ax = (rx - m * ca * aa) / (big_m + m * sa * sa)
-        return ax, (aa - ca * ax) / rope, ldd
-
-    x, y, a, b, rope, vx, vy, wa, wb, ld = s
-    for i in range(n_steps):
-        if gust_x is not None:
-            wx = wind_x + gust_x[i]
-        k1x, k1a, k1l = f(vx, a, wa, rope, ld)
-        vx2 = vx + h2 * k1x
-        wa2 = wa + h2 * k1a
-        ld2 = ld + h2 * k1l
-        k2x, k2a, k2l = f(vx2, a + h2 * wa, wa2, rope + h2 * ld, ld2)
-        vx3 = vx + h2 * k2x
-        wa3 = wa + h2 * k2a
-        ld3 = ld + h2 * k2l
-        k3x, k3a, k3l = f(vx3, a + h2 * wa2, wa3, rope + h2 * ld2, ld3)
-        vx4 = vx + h * k3x
-        wa4 = wa + h * k3a
-        ld4 = ld + h * k3l
-        k4x, k4a, k4l = f(vx4, a + h * wa3, wa4, rope + h * ld3, ld4)
-        x += h6 * (vx + 2.0 * (vx2 + vx3) + vx4)
-        a += h6 * (wa + 2.0 * (wa2 + wa3) + wa4)
-        rope += h6 * (ld + 2.0 * (ld2 + ld3) + ld4)
-        vx += h6 * (k1x + 2.0 * (k2x + k3x) + k4x)
-        wa += h6 * (k1a + 2.0 * (k2a + k3a) + k4a)
-        ld += h6 * (k1l + 2.0 * (k2l + k3l) + k4l)
-        if (
-            rope < r_lo_snap
-            or rope > r_hi_snap
-            or (stops and not (x_lo < x < x_hi))
-            or cnt.in_contact[0]
-            or cnt.in_contact[2]
-        ):
-            st = [x, y, a, b, rope, vx, vy, wa, wb, ld]
-            _constrain(st, k, cnt)
-            x, y, a, b, rope, vx, vy, wa, wb, ld = st
-        if record is not None:
-            record.append((a, b, wa, wb))
-    s[:] = [x, y, a, b, rope, vx, vy, wa, wb, ld]
+    bind = _binder(k, True, hoist_on, gust_x is not None)
+    bind(force_x, wind_x, v_cmd)(n_steps, s, record, cnt, gust_x, None)

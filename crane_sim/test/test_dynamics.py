@@ -10,6 +10,7 @@ import pytest
 from numpy.testing import assert_allclose
 from scipy.linalg import expm
 
+from crane_sim import codegen, eom
 from crane_sim import dynamics as dyn
 from crane_sim.dynamics import IA, IB, IL, ILD, IVX, IVY, IWA, IWB, IX, IY
 from crane_sim.kernels import Coeffs, Counters, integrate_planar, integrate_spatial
@@ -151,30 +152,89 @@ def test_planar_reduces_to_paper_eqs_9_10():
         assert ab == pytest.approx(0.0, abs=1e-15)
 
 
-def test_planar_accelerations_equal_spatial_on_the_plane():
+def _eom_constants(p: CraneParams, fx: float, fy: float) -> dict:
+    m = p.payload_mass
+    return {
+        "g": p.gravity,
+        "m": m,
+        "inv_m": 1.0 / m,
+        "big_m": p.trolley_mass,
+        "myy": p.trolley_mass + p.gantry_mass,
+        "cx": p.trolley_friction,
+        "cy": p.gantry_friction,
+        "zk": 2.0 * p.sway_damping_ratio * math.sqrt(p.gravity),
+        "force_x": fx,
+        "force_y": fy,
+        "wind_x": p.wind_force,
+        "wind_y": p.wind_force_y,
+        "damped": p.sway_damping_ratio != 0.0,
+        "hoist_on": False,
+    }
+
+
+def test_the_one_definition_is_the_closed_form():
+    """eom's spatial and planar right-hand sides (which both plants integrate) give the
+    accelerations of dynamics.accelerations (checked against the Lagrangian above)."""
     rng = np.random.default_rng(4)
-    p = CraneParams(sway_damping_ratio=0.1, trolley_friction=300.0, wind_force=800.0)
+    p = CraneParams(
+        sway_damping_ratio=0.1,
+        trolley_friction=300.0,
+        gantry_friction=200.0,
+        wind_force=800.0,
+        wind_force_y=-300.0,
+    )
     for _ in range(20):
         s = _random_state(rng)
+        k = _eom_constants(p, 2e4, -1e4)
+        got = eom.spatial_rhs(*s[[IVX, IVY, IA, IB, IWA, IWB, IL, ILD]], **k)
+        assert_allclose(got[:4], _closed_form(p, s, 2e4, -1e4, 0.0), rtol=1e-12, atol=1e-12)
         s[IB] = s[IWB] = s[IVY] = 0.0
-        ldd = rng.uniform(-1, 1)
-        full = _closed_form(p.replace_checked(wind_force_y=0.0), s, 2e4, 0.0, ldd)
-        ax, aa = dyn.planar_accelerations(
-            s[IVX],
-            s[IA],
-            s[IWA],
-            s[IL],
-            s[ILD],
-            ldd,
-            2e4,
-            trolley_mass=p.trolley_mass,
-            payload_mass=p.payload_mass,
-            gravity=p.gravity,
-            trolley_friction=p.trolley_friction,
-            damping_ratio=p.sway_damping_ratio,
-            wind_x=p.wind_force,
-        )
+        pp = p.replace_checked(wind_force_y=0.0)
+        kp = {n: v for n, v in _eom_constants(pp, 2e4, 0.0).items() if n not in _SPATIAL_ONLY}
+        ax, aa, _ = eom.planar_rhs(*s[[IVX, IA, IWA, IL, ILD]], **kp)
+        full = _closed_form(pp, s, 2e4, 0.0, 0.0)
         assert_allclose([ax, aa], full[[0, 2]], rtol=1e-12, atol=1e-12)
+
+
+_SPATIAL_ONLY = ("myy", "cy", "force_y", "wind_y")
+
+
+def test_generated_scalar_code_has_the_definitions_bits():
+    """The scalar plant's generated right-hand side is the definition to the bit (exact
+    folding only), and the batch's numpy code agrees with it to round-off."""
+    rng = np.random.default_rng(11)
+    p = CraneParams(sway_damping_ratio=0.05, trolley_friction=120.0, wind_force=500.0)
+    k = _eom_constants(p, 1.5e4, 0.0)
+    flags = {n: k.pop(n) for n in ("damped", "hoist_on")}
+    k = {n: v for n, v in k.items() if n not in _SPATIAL_ONLY}
+    steps = {"h": 1e-3, "h2": 5e-4, "h6": 1e-3 / 6.0, "hh6": 1e-6 / 6.0}
+    inline = {"winch_acceleration": eom.winch_acceleration, "cos_of": eom.cos_exact}
+    _, f = codegen.make_step(
+        eom.planar_rhs,
+        pos=("x", "a", "rope"),
+        vel=("vx", "wa", "ld"),
+        flags={**flags, "limits": False},
+        values={**k, **steps},
+        namespace=codegen.MATH,
+        inline=inline,
+    )
+    _, f_np = codegen.make_step(
+        eom.planar_rhs,
+        pos=("x", "a", "rope"),
+        vel=("vx", "wa", "ld"),
+        flags={**flags, "limits": False},
+        values={**k, **steps},
+        namespace=codegen.NUMPY,
+        inline=inline,
+        loose=True,
+    )
+    for _ in range(200):
+        s = _random_state(rng)
+        args = [float(v) for v in s[[IVX, IA, IWA, IL, ILD]]]
+        want = eom.planar_rhs(*args, **k, **flags)
+        assert f(*args) == want  # bit for bit
+        ax, aa, *_ = f_np(*(np.array([v]) for v in args))
+        assert_allclose([ax[0], aa[0]], want[:2], rtol=1e-14)
 
 
 def _rk4_reference(p, s, fx, fy, hr, n):  # noqa: ANN001, ANN202
@@ -190,7 +250,8 @@ def _rk4_reference(p, s, fx, fy, hr, n):  # noqa: ANN001, ANN202
 
 
 def test_kernels_are_rk4_of_the_closed_form():
-    """The hand-written kernels integrate exactly the closed form (RK4 of state_derivative)."""
+    """The scalar kernels integrate the closed form (RK4 of state_derivative), with the
+    winch, rope limits and every effect on."""
     p = CraneParams(
         sway_damping_ratio=0.05,
         trolley_friction=150.0,
