@@ -25,12 +25,13 @@ import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from crane_sim import dynamics
+from crane_sim import dynamics, eom
+from crane_sim.codegen import NUMPY, make_step
 from crane_sim.dynamics import (
     IA,
     IB,
@@ -46,6 +47,7 @@ from crane_sim.dynamics import (
     ROPE_FLOOR,
     ROPE_SNAP,
 )
+from crane_sim.kernels import impulse_response
 from crane_sim.params import CraneParams
 
 __all__ = ["VECTOR_FIELDS", "BatchOutput", "CraneBatch"]
@@ -98,25 +100,22 @@ class BatchOutput:
     gantry_rate: np.ndarray
 
 
-def _impulse_response(
-    a: np.ndarray,
-    b: np.ndarray,
-    rope: np.ndarray,
-    fx: Any,
-    fy: Any,
-    big_m: Any,
-    big_mg: Any,
-    m: Any,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Vectorized :func:`crane_sim.kernels.impulse_response`."""
-    sa, ca, sb, cb = np.sin(a), np.cos(a), np.sin(b), np.cos(b)
-    a11 = big_m + m * sa * sa * cb * cb
-    a12 = m * sb * sa * cb
-    a22 = big_m + big_mg + m * sb * sb
-    inv_det = 1.0 / (a11 * a22 - a12 * a12)
-    dvx = (fx * a22 - a12 * fy) * inv_det
-    dvy = (a11 * fy - a12 * fx) * inv_det
-    return dvx, dvy, -ca * dvx / (rope * cb), (sb * sa * dvx - cb * dvy) / rope
+class _Mode(NamedTuple):
+    sqrt_cos: bool
+    hoist_idle: bool
+    planar: bool
+
+
+_PLANAR = (("x", "a", "rope"), ("vx", "wa", "ld"))
+_SPATIAL = (("x", "y", "a", "b", "rope"), ("vx", "vy", "wa", "wb", "ld"))
+_INDEX = dict(
+    zip(("x", "y", "a", "b", "rope", "vx", "vy", "wa", "wb", "ld"), range(N_STATE), strict=True)
+)
+
+
+def _per_mass(value: Any, inv_m: Any) -> Any:
+    """``value / m``, keeping an exact 0.0 a Python float (so its terms are dropped)."""
+    return 0.0 if isinstance(value, float) and value == 0.0 else value * inv_m
 
 
 class CraneBatch:
@@ -272,269 +271,115 @@ class CraneBatch:
         return arr.copy()
 
     def _integrate(self, n: int, fx: Any, fy: Any, hr: Any) -> None:
-        p, c, s = self._params, self._c, self._s
-        h = p.dt
-        h2 = 0.5 * h
-        h6 = h / 6.0
-        span = n * h
-        sqrt_cos = bool(
-            np.max(np.abs(s[IA]) + span * np.abs(s[IWA])) < _SQRT_COS_LIMIT
-            and np.max(np.abs(s[IB]) + span * np.abs(s[IWB])) < _SQRT_COS_LIMIT
-        )
-        hoist_idle = (
-            isinstance(hr, float) and hr == 0.0 and not np.any(s[ILD])
-        )  # rope fixed exactly
-        planar = (
-            isinstance(fy, float)
-            and fy == 0.0
-            and dynamics._zero(c["wind_force_y"])
-            and not np.any(s[IB])
-            and not np.any(s[IWB])
-            and not np.any(s[IVY])
-        )
-        m, big_m, big_mg, g = c["payload_mass"], c["trolley_mass"], c["gantry_mass"], c["gravity"]
-        zeta, fric_x, fric_y = c["sway_damping_ratio"], c["trolley_friction"], c["gantry_friction"]
-        wx, wy = c["wind_force"], c["wind_force_y"]
-        limits = p.rope_limits
-        lo, hi = self._rope_lo, self._rope_hi
-
-        def hoist(rope: Any, ld: Any) -> Any:
-            return dynamics.hoist_acceleration(
-                rope,
-                ld,
-                hr,
-                max_rate=c["hoist_max_rate"],
-                max_accel=c["hoist_max_accel"],
-                time_constant=c["hoist_time_constant"],
-                rope_min=lo if limits else None,
-                rope_max=hi if limits else None,
-                xp=np,
-            )
-
-        sqrt, sin, cos = np.sqrt, np.sin, np.cos
-        # Terms whose coefficient is an exact zero are left out (identical results, fewer
-        # numpy calls); the flags are plain Python bools, decided once per chunk.
-        zero = dynamics._zero
-        has_fx, has_fy = not zero(fx), not zero(fy)
-        has_cx, has_cy = not zero(fric_x), not zero(fric_y)
-        has_damp = not zero(zeta)
-        has_wind = not (zero(wx) and zero(wy))
-        zk = 2.0 * zeta * sqrt(g) if has_damp else 0.0  # k_d = zk / sqrt(l)
-        # The step works per unit payload mass (forces / m, masses / m): fewer products.
-        inv_m = 1.0 / m
-        neg_g = -g
-        mu_x = big_m * inv_m  # M / m
-        mu_y = (big_m + big_mg) * inv_m  # (M + M_g) / m
-        fx_m, fy_m, wx_m, wy_m = fx * inv_m, fy * inv_m, wx * inv_m, wy * inv_m
-        cx_m, cy_m = fric_x * inv_m, fric_y * inv_m
-        rope0 = s[IL]  # used while the hoist is idle (rope fixed)
-        inv_rope0 = 1.0 / rope0
-        kd_rope0 = zk / sqrt(rope0) * rope0 if has_damp else 0.0
-        # Stage velocities are only needed where friction makes the RHS depend on them.
-        stage_v = has_cx or has_cy
-        vx2 = vx3 = vx4 = vy2 = vy3 = vy4 = None
-        hh6 = h * h6
-        check = (not hoist_idle) or p.end_stops
-
-        x, y, a, b, rope, vx, vy, wa, wb, ld = s
-        if planar:
-
-            def f_planar(vx, a, wa, rope, ld):  # noqa: ANN001, ANN202 - hot path
-                sa = sin(a)
-                s2 = sa * sa
-                ca = sqrt(1.0 - s2) if sqrt_cos else cos(a)
-                aa = neg_g * sa
-                if hoist_idle:
-                    ldd = 0.0
-                    rxm = rope0 * sa * (wa * wa)
-                    inv_rope = inv_rope0
-                    if has_damp:
-                        aa = aa - kd_rope0 * wa
-                else:
-                    ldd = hoist(rope, ld)
-                    rxm = rope * sa * (wa * wa) - ldd * sa - 2.0 * ld * ca * wa
-                    inv_rope = 1.0 / rope
-                    brake = 2.0 * ld
-                    if has_damp:
-                        brake = brake + zk / sqrt(rope) * rope
-                    aa = aa - brake * wa
-                if has_wind:
-                    aa = aa + wx_m * ca
-                    rxm = rxm + wx_m
-                if has_fx:
-                    rxm = rxm + fx_m
-                if has_cx:
-                    rxm = rxm - cx_m * vx
-                ax = (rxm - ca * aa) / (mu_x + s2)
-                return ax, (aa - ca * ax) * inv_rope, ldd
-
-            for _ in range(n):
-                k1x, k1a, k1l = f_planar(vx, a, wa, rope, ld)
-                wa2 = wa + h2 * k1a
-                if stage_v:
-                    vx2 = vx + h2 * k1x
-                if hoist_idle:
-                    r2 = r3 = r4 = rope
-                    ld2 = ld3 = ld4 = ld
-                else:
-                    ld2 = ld + h2 * k1l
-                    r2 = rope + h2 * ld
-                k2x, k2a, k2l = f_planar(vx2, a + h2 * wa, wa2, r2, ld2)
-                wa3 = wa + h2 * k2a
-                if stage_v:
-                    vx3 = vx + h2 * k2x
-                if not hoist_idle:
-                    ld3 = ld + h2 * k2l
-                    r3 = rope + h2 * ld2
-                k3x, k3a, k3l = f_planar(vx3, a + h2 * wa2, wa3, r3, ld3)
-                wa4 = wa + h * k3a
-                if stage_v:
-                    vx4 = vx + h * k3x
-                if not hoist_idle:
-                    ld4 = ld + h * k3l
-                    r4 = rope + h * ld3
-                k4x, k4a, k4l = f_planar(vx4, a + h * wa3, wa4, r4, ld4)
-                if stage_v:
-                    x = x + h6 * (vx + 2.0 * (vx2 + vx3) + vx4)
-                else:  # the same RK4 sum, written without the stage velocities
-                    x = x + h * vx + hh6 * (k1x + k2x + k3x)
-                a = a + h6 * (wa + 2.0 * (wa2 + wa3) + wa4)
-                vx = vx + h6 * (k1x + 2.0 * (k2x + k3x) + k4x)
-                wa = wa + h6 * (k1a + 2.0 * (k2a + k3a) + k4a)
-                if not hoist_idle:
-                    rope = rope + h6 * (ld + 2.0 * (ld2 + ld3) + ld4)
-                    ld = ld + h6 * (k1l + 2.0 * (k2l + k3l) + k4l)
-                if check:
-                    s[IX], s[IA], s[IL], s[IVX], s[IWA], s[ILD] = x, a, rope, vx, wa, ld
-                    if self._needs_constraints(hoist_idle):
-                        self._constrain()
-                        x, y, a, b, rope, vx, vy, wa, wb, ld = s
-            s[IX], s[IA], s[IL], s[IVX], s[IWA], s[ILD] = x, a, rope, vx, wa, ld
-        else:
-
-            def f_spatial(vx, vy, a, b, wa, wb, rope, ld):  # noqa: ANN001, ANN202
-                sa = sin(a)
-                sb = sin(b)
-                if sqrt_cos:
-                    ca = sqrt(1.0 - sa * sa)
-                    cb = sqrt(1.0 - sb * sb)
-                else:
-                    ca = cos(a)
-                    cb = cos(b)
-                wa2 = wa * wa
-                wb2 = wb * wb
-                wab = wa * wb
-                sbsa = sb * sa
-                cbsa = cb * sa
-                if hoist_idle:
-                    ldd = 0.0
-                    rope_ = rope0
-                    inv_rope = inv_rope0
-                    brake = kd_rope0 if has_damp else None
-                else:
-                    ldd = hoist(rope, ld)
-                    rope_ = rope
-                    inv_rope = 1.0 / rope
-                    brake = 2.0 * ld
-                    if has_damp:
-                        brake = brake + zk / sqrt(rope) * rope
-                rsb = rope_ * sb
-                aa = neg_g * sa + 2.0 * rsb * wab
-                ab = neg_g * sb * ca - rsb * cb * wa2
-                rxm = rope_ * (cbsa * (wa2 + wb2) + 2.0 * sb * ca * wab)
-                rym = rsb * wb2
-                if brake is not None:
-                    aa = aa - brake * cb * wa
-                    ab = ab - brake * wb
-                if not hoist_idle:
-                    rxm = rxm - (ldd * cbsa + 2.0 * ld * (cb * ca * wa - sbsa * wb))
-                    rym = rym - (ldd * sb + 2.0 * ld * cb * wb)
-                if has_wind:
-                    aa = aa + wx_m * ca
-                    ab = ab + (wy_m * cb - wx_m * sbsa)
-                    rxm = rxm + wx_m
-                    rym = rym + wy_m
-                if has_fx:
-                    rxm = rxm + fx_m
-                if has_fy:
-                    rym = rym + fy_m
-                if has_cx:
-                    rxm = rxm - cx_m * vx
-                if has_cy:
-                    rym = rym - cy_m * vy
-                # Schur system divided by m: [[M/m + (cb sa)^2, sb sa cb], [., (M+Mg)/m + sb^2]]
-                a11 = mu_x + cbsa * cbsa
-                a12 = sbsa * cb
-                a22 = mu_y + sb * sb
-                b1 = rxm - ca * aa + sbsa * ab
-                b2 = rym - cb * ab
-                inv_det = 1.0 / (a11 * a22 - a12 * a12)
-                ax = (b1 * a22 - a12 * b2) * inv_det
-                ay = (a11 * b2 - a12 * b1) * inv_det
-                return (
-                    ax,
-                    ay,
-                    (aa - ca * ax) * inv_rope / cb,
-                    (ab + sbsa * ax - cb * ay) * inv_rope,
-                    ldd,
-                )
-
-            for _ in range(n):
-                k1x, k1y, k1a, k1b, k1l = f_spatial(vx, vy, a, b, wa, wb, rope, ld)
-                wa2, wb2 = wa + h2 * k1a, wb + h2 * k1b
-                if stage_v:
-                    vx2, vy2 = vx + h2 * k1x, vy + h2 * k1y
-                if hoist_idle:
-                    r2 = r3 = r4 = rope
-                    ld2 = ld3 = ld4 = ld
-                else:
-                    ld2 = ld + h2 * k1l
-                    r2 = rope + h2 * ld
-                k2x, k2y, k2a, k2b, k2l = f_spatial(
-                    vx2, vy2, a + h2 * wa, b + h2 * wb, wa2, wb2, r2, ld2
-                )
-                wa3, wb3 = wa + h2 * k2a, wb + h2 * k2b
-                if stage_v:
-                    vx3, vy3 = vx + h2 * k2x, vy + h2 * k2y
-                if not hoist_idle:
-                    ld3 = ld + h2 * k2l
-                    r3 = rope + h2 * ld2
-                k3x, k3y, k3a, k3b, k3l = f_spatial(
-                    vx3, vy3, a + h2 * wa2, b + h2 * wb2, wa3, wb3, r3, ld3
-                )
-                wa4, wb4 = wa + h * k3a, wb + h * k3b
-                if stage_v:
-                    vx4, vy4 = vx + h * k3x, vy + h * k3y
-                if not hoist_idle:
-                    ld4 = ld + h * k3l
-                    r4 = rope + h * ld3
-                k4x, k4y, k4a, k4b, k4l = f_spatial(
-                    vx4, vy4, a + h * wa3, b + h * wb3, wa4, wb4, r4, ld4
-                )
-                if stage_v:
-                    x = x + h6 * (vx + 2.0 * (vx2 + vx3) + vx4)
-                    y = y + h6 * (vy + 2.0 * (vy2 + vy3) + vy4)
-                else:  # the same RK4 sums, written without the stage velocities
-                    x = x + h * vx + hh6 * (k1x + k2x + k3x)
-                    y = y + h * vy + hh6 * (k1y + k2y + k3y)
-                a = a + h6 * (wa + 2.0 * (wa2 + wa3) + wa4)
-                b = b + h6 * (wb + 2.0 * (wb2 + wb3) + wb4)
-                vx = vx + h6 * (k1x + 2.0 * (k2x + k3x) + k4x)
-                vy = vy + h6 * (k1y + 2.0 * (k2y + k3y) + k4y)
-                wa = wa + h6 * (k1a + 2.0 * (k2a + k3a) + k4a)
-                wb = wb + h6 * (k1b + 2.0 * (k2b + k3b) + k4b)
-                if not hoist_idle:
-                    rope = rope + h6 * (ld + 2.0 * (ld2 + ld3) + ld4)
-                    ld = ld + h6 * (k1l + 2.0 * (k2l + k3l) + k4l)
-                if check:
-                    s[:] = [x, y, a, b, rope, vx, vy, wa, wb, ld]
-                    if self._needs_constraints(hoist_idle):
-                        self._constrain()
-                        x, y, a, b, rope, vx, vy, wa, wb, ld = s
-            s[:] = [x, y, a, b, rope, vx, vy, wa, wb, ld]
+        """``n`` RK4 steps of the generated step (:func:`crane_sim.codegen.make_step`)."""
+        mode = self._mode(n, fy, hr)
+        step, names = self._step(mode, fx, fy, hr)
+        self._run(step, [_INDEX[v] for v in names], n, mode.hoist_idle)
         self._steps += n
-        if not all(np.all(np.isfinite(v)) for v in s):
+        if not all(np.all(np.isfinite(v)) for v in self._s):
             raise FloatingPointError(f"a scenario diverged by t={self.time:.6f} s")
+
+    def _mode(self, n: int, fy: Any, hr: Any) -> _Mode:
+        """What holds over the next ``n`` steps in every scenario (decided once per chunk)."""
+        s, c = self._s, self._c
+        span = n * self._params.dt
+        return _Mode(
+            # cos as sqrt(1 - sin^2) is exact to round-off while every angle stays inside
+            # (-pi/2, pi/2), with margin for the motion within the chunk
+            sqrt_cos=bool(
+                np.max(np.abs(s[IA]) + span * np.abs(s[IWA])) < _SQRT_COS_LIMIT
+                and np.max(np.abs(s[IB]) + span * np.abs(s[IWB])) < _SQRT_COS_LIMIT
+            ),
+            # a winch at rest under a zero command stays at rest: the rope is fixed exactly
+            hoist_idle=isinstance(hr, float) and hr == 0.0 and not np.any(s[ILD]),
+            # no gantry motion, force or wind and no out-of-plane sway: the invariant plane
+            planar=(
+                isinstance(fy, float)
+                and fy == 0.0
+                and dynamics._zero(c["wind_force_y"])
+                and not np.any(s[IB])
+                and not np.any(s[IWB])
+                and not np.any(s[IVY])
+            ),
+        )
+
+    def _step(self, mode: _Mode, fx: Any, fy: Any, hr: Any) -> tuple[Any, list[str]]:
+        """The generated RK4 step for this chunk and the state names it takes and returns.
+
+        The step works per unit payload mass (forces and masses divided by m): the same
+        equations with fewer array products. Constants that are exactly zero drop their
+        terms (``loose`` folding), so an effect that is off costs no numpy call.
+        """
+        p, c = self._params, self._c
+        inv_m = 1.0 / c["payload_mass"]
+        g, zeta, tau = c["gravity"], c["sway_damping_ratio"], c["hoist_time_constant"]
+        h = p.dt
+        h6 = h / 6.0
+        values = {
+            "g": g,
+            "m": 1.0,
+            "inv_m": 1.0,
+            "big_m": c["trolley_mass"] * inv_m,
+            "myy": (c["trolley_mass"] + c["gantry_mass"]) * inv_m,
+            "cx": _per_mass(c["trolley_friction"], inv_m),
+            "cy": _per_mass(c["gantry_friction"], inv_m),
+            "zk": 0.0 if dynamics._zero(zeta) else 2.0 * zeta * np.sqrt(g),
+            "force_x": _per_mass(fx, inv_m),
+            "force_y": _per_mass(fy, inv_m),
+            "wind_x": _per_mass(c["wind_force"], inv_m),
+            "wind_y": _per_mass(c["wind_force_y"], inv_m),
+            "v_cmd": np.minimum(np.maximum(hr, -c["hoist_max_rate"]), c["hoist_max_rate"]),
+            "amax": c["hoist_max_accel"],
+            "inv_tau": 1.0 / tau,
+            "inv_4tau": 1.0 / (4.0 * tau),
+            "r_lo": self._rope_lo,
+            "r_hi": self._rope_hi,
+            "rope": self._s[IL],  # read only while the rope is held (hoist idle)
+            "h": h,
+            "h2": 0.5 * h,
+            "h6": h6,
+            "hh6": h * h6,
+        }
+        flags = {
+            "hoist_on": not mode.hoist_idle,
+            "damped": not dynamics._zero(zeta),
+            "limits": p.rope_limits,
+        }
+        pos, vel = _PLANAR if mode.planar else _SPATIAL
+        still = (("rope", "ld"),) if mode.hoist_idle else ()
+        step, _ = make_step(
+            eom.planar_rhs if mode.planar else eom.spatial_rhs,
+            pos=pos,
+            vel=vel,
+            flags=flags,
+            values=values,
+            namespace=NUMPY,
+            inline={
+                "winch_acceleration": eom.winch_acceleration,
+                "cos_of": eom.cos_from_sine if mode.sqrt_cos else eom.cos_exact,
+            },
+            loose=True,
+            still=still,
+        )
+        held = {name for pair in still for name in pair}
+        return step, [v for v in (*pos, *vel) if v not in held]
+
+    def _run(self, step: Any, index: list[int], n: int, hoist_idle: bool) -> None:
+        """``n`` steps of the state components ``index``, with the constraints after each."""
+        s = self._s
+        # contacts are possible only with a moving rope or with end stops
+        check = (not hoist_idle) or self._params.end_stops
+        values = [s[i] for i in index]
+        for _ in range(n):
+            values = step(*values)
+            if check:
+                for i, v in zip(index, values, strict=True):
+                    s[i] = v
+                if self._needs_constraints(hoist_idle):
+                    self._constrain()
+                    values = [s[i] for i in index]
+        for i, v in zip(index, values, strict=True):
+            s[i] = v
 
     # --------------------------------------------------------------- constraints
 
@@ -607,7 +452,7 @@ class CraneBatch:
                 if rope:
                     # generalized momentum jump -m dLd (u_x, u_y) with dLd = -Ld
                     jx, jy = m * vj * np.cos(b) * np.sin(a), m * vj * np.sin(b)
-                    dvx, dvy, dwa, dwb = _impulse_response(a, b, r, jx, jy, big_m, big_mg, m)
+                    dvx, dvy, dwa, dwb = impulse_response(a, b, r, jx, jy, big_m, big_mg, m, np)
                     s[IVX][j] += dvx
                     s[IVY][j] += dvy
                     s[IWA][j] += dwa
@@ -615,7 +460,7 @@ class CraneBatch:
                     vel[j] = 0.0
                 else:
                     unit = (1.0, 0.0) if ipos == IX else (0.0, 1.0)
-                    zx, zy, za, zb = _impulse_response(a, b, r, *unit, big_m, big_mg, m)
+                    zx, zy, za, zb = impulse_response(a, b, r, *unit, big_m, big_mg, m, np)
                     impulse = -vj / (zx if ipos == IX else zy)
                     s[IVX][j] += impulse * zx
                     s[IVY][j] += impulse * zy
