@@ -209,24 +209,18 @@ def test_generated_scalar_code_has_the_definitions_bits():
     k = {n: v for n, v in k.items() if n not in _SPATIAL_ONLY}
     steps = {"h": 1e-3, "h2": 5e-4, "h6": 1e-3 / 6.0, "hh6": 1e-6 / 6.0}
     inline = {"winch_acceleration": eom.winch_acceleration, "cos_of": eom.cos_exact}
-    _, f = codegen.make_step(
-        eom.planar_rhs,
-        pos=("x", "a", "rope"),
-        vel=("vx", "wa", "ld"),
-        flags={**flags, "limits": False},
-        values={**k, **steps},
-        namespace=codegen.MATH,
-        inline=inline,
-    )
-    _, f_np = codegen.make_step(
-        eom.planar_rhs,
-        pos=("x", "a", "rope"),
-        vel=("vx", "wa", "ld"),
-        flags={**flags, "limits": False},
-        values={**k, **steps},
-        namespace=codegen.NUMPY,
-        inline=inline,
-        loose=True,
+    f, f_np = (
+        codegen.make_step(
+            eom.planar_rhs,
+            pos=("x", "a", "rope"),
+            vel=("vx", "wa", "ld"),
+            flags={**flags, "limits": False},
+            values={**k, **steps},
+            namespace=namespace,
+            inline=inline,
+            loose=loose,
+        )[1]
+        for namespace, loose in ((codegen.MATH, False), (codegen.NUMPY, True))
     )
     for _ in range(200):
         s = _random_state(rng)
