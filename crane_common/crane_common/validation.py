@@ -36,14 +36,16 @@ def range_reason(
 
     The allowed set is the interval from ``low`` to ``high``, each end closed unless its
     ``*_open`` flag is set: e.g. :math:`(0, \infty]` for ``low=0, low_open=True``. NaN is
-    never allowed, :math:`\pm\infty` only with ``allow_inf``; booleans are not numbers.
+    never allowed, :math:`\pm\infty` only with ``allow_inf``; booleans and strings are not
+    numbers (numpy scalars are).
 
     Parameters
     ----------
     name : str
         The parameter's name, first in the reason.
     value : Any
-        The proposed value; anything ``float()`` accepts (except a bool) is a number.
+        The proposed value; anything ``float()`` accepts, except a bool or a string, is a
+        number.
     low, high : float
         Bounds of the interval, in the value's unit.
     low_open, high_open : bool
@@ -71,7 +73,7 @@ def range_reason(
     'damping_ratio=nan must be finite; allowed range [0, 1)'
     """
     # the checks first, the text only for a refusal: the cores call this every control step
-    if isinstance(value, bool):
+    if isinstance(value, bool | str | bytes):  # float() would take "3.0"; True is no number
         problem = "is not a number"
     elif integer and not isinstance(value, int):
         problem = "must be an integer"

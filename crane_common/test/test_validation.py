@@ -5,6 +5,7 @@ from __future__ import annotations
 import doctest
 import math
 
+import numpy as np
 import pytest
 
 from crane_common import validation
@@ -41,6 +42,8 @@ def test_nan_never_inf_only_when_allowed():
 def test_bools_strings_and_non_integers_are_refused():
     assert "is not a number" in range_reason("x", True)
     assert "is not a number" in range_reason("x", "fast")
+    assert "is not a number" in range_reason("x", "3.0")  # float() would take it
+    assert range_reason("x", np.float32(0.5), 0.0, 1.0) is None
     assert "must be an integer" in range_reason("n", 2.0, integer=True)
     assert range_reason("n", 2, 1.0, integer=True) is None
 
