@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from crane_trajectory.laws import _T11_OPT_FRACTION
+from crane_trajectory.laws import _T11_OPT_FRACTION, jerk_h, jerk_t12
 
 if TYPE_CHECKING:
     from crane_trajectory.speed_change import SpeedChangeDesigner
@@ -44,8 +44,8 @@ def _curves(designers: list[SpeedChangeDesigner]) -> None:
     )[:, :, None]  # per designer (rows), broadcast over the samples
     lo, top, lam, peak_max, gravity = col
     t11 = lo + (top - lo) * _CURVE_SPACING
-    t12 = np.maximum(0.0, (-15.0 * t11 + np.sqrt(93.0 * t11 * t11 + 72.0 * lam)) / 6.0)
-    h = t11**3 + 1.5 * t11 * t11 * t12 + 0.5 * t11 * t12 * t12
+    t12 = jerk_t12(t11, lam, np)
+    h = jerk_h(t11, t12)
     jerk = 0.5 / h
     a2 = 0.5 * t11 * t11
     p = t11 * t12

@@ -24,7 +24,9 @@ The derivations (and the paper's errata) are in the docstrings of :func:`force_l
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -40,6 +42,8 @@ __all__ = [
     "force_channel",
     "force_linear",
     "jerk_rate_factor",
+    "jerk_h",
+    "jerk_q",
     "jerk_t12",
 ]
 
@@ -73,8 +77,7 @@ class JerkLimitedShape:
     @property
     def h(self) -> float:
         """:math:`h = t_{11}^3 + 3 t_{11}^2 t_{12}/2 + t_{11} t_{12}^2 / 2` [s^3]."""
-        a, b = self.t11, self.t12
-        return a**3 + 1.5 * a * a * b + 0.5 * a * b * b
+        return float(jerk_h(self.t11, self.t12))
 
     @property
     def jerk(self) -> float:
@@ -274,12 +277,42 @@ def acceleration_channel(
 # ----------------------------------------------------------------------------- jerk law
 
 
-def jerk_t12(t11: float, lam: float) -> float:
+def jerk_q(t11: Any, lam: Any, sqrt: Callable[[Any], Any] = math.sqrt) -> Any:
+    """:math:`q = \\sqrt{93t_{11}^2 + 72\\lambda}` [s], the root in :func:`jerk_t12`.
+
+    ``sqrt`` is ``math.sqrt`` for floats and ``np.sqrt`` for arrays (both correctly rounded:
+    the same bits element by element).
+    """
+    return sqrt(93.0 * t11 * t11 + 72.0 * lam)
+
+
+def jerk_t12_of_q(t11: Any, q: Any) -> Any:
+    """:math:`t_{12} = (-15t_{11} + q)/6` [s] before clipping (negative past
+    :math:`\\sqrt{6\\lambda/11}`); for the slopes of :func:`_unit_rate`, which need ``q``."""
+    return (-15.0 * t11 + q) / 6.0
+
+
+def jerk_t12(t11: Any, lam: Any, xp: Any = math) -> Any:
     """Corrected Eq. (26): :math:`t_{12} = (-15t_{11} + \\sqrt{93t_{11}^2 + 72\\lambda})/6`.
 
-    Clipped at 0 for :math:`t_{11} > \\sqrt{6\\lambda/11}`.
+    Clipped at 0 for :math:`t_{11} > \\sqrt{6\\lambda/11}`. ``xp`` is ``math`` for floats
+    (the result a float) or ``numpy`` for arrays.
+
+    Examples
+    --------
+    >>> math.isclose(jerk_t12(0.0, 1.0), math.sqrt(2.0))  # t11 = 0: t12 = sqrt(72 lambda) / 6
+    True
+    >>> jerk_t12(1.0, 11.0 / 6.0)  # t11 = sqrt(6 lambda / 11): t12 reaches 0
+    0.0
     """
-    return max(0.0, (-15.0 * t11 + math.sqrt(93.0 * t11 * t11 + 72.0 * lam)) / 6.0)
+    t12 = jerk_t12_of_q(t11, jerk_q(t11, lam, xp.sqrt))
+    return np.maximum(0.0, t12) if xp is np else max(0.0, t12)
+
+
+def jerk_h(t11: Any, t12: Any) -> Any:
+    """:math:`h = t_{11}^3 + \\tfrac32 t_{11}^2 t_{12} + \\tfrac12 t_{11}t_{12}^2` [s^3]:
+    :math:`\\varphi(T_h) = Jh` at the middle of the rise (Eq. (18), corrected)."""
+    return t11**3 + 1.5 * t11 * t11 * t12 + 0.5 * t11 * t12 * t12
 
 
 def jerk_rate_factor(t11: float, t12: float, lam: float) -> float:
@@ -306,13 +339,13 @@ def _unit_rate(
     Plain floats for speed. The slopes (of the active branch of every ``max``/``abs``) let
     the root finders below take Newton steps.
     """
-    q = math.sqrt(93.0 * t11 * t11 + 72.0 * lam_shape)
-    t12 = (-15.0 * t11 + q) / 6.0
+    q = jerk_q(t11, lam_shape)
+    t12 = jerk_t12_of_q(t11, q)
     if t12 < 0.0:
         t12, d12 = 0.0, 0.0
     else:
         d12 = (-15.0 + 93.0 * t11 / q) / 6.0
-    h = t11**3 + 1.5 * t11 * t11 * t12 + 0.5 * t11 * t12 * t12
+    h = jerk_h(t11, t12)
     dh = (
         3.0 * t11 * t11
         + 3.0 * t11 * t12
@@ -452,8 +485,7 @@ def _full_guess(
 
 def _guess_curve() -> tuple[list[float], list[float]]:
     tau = np.geomspace(_T11_OPT_FRACTION, 64.0, 256)
-    t12 = np.maximum(0.0, (-15.0 * tau + np.sqrt(93.0 * tau * tau + 72.0)) / 6.0)
-    h = tau**3 + 1.5 * tau * tau * t12 + 0.5 * tau * t12 * t12
+    h = jerk_h(tau, jerk_t12(tau, 1.0, np))
     g = np.minimum.accumulate((1.0 + 0.5 * tau * tau) / h)  # decreasing in tau
     return g[::-1].tolist(), tau[::-1].tolist()  # increasing g, for the interpolation
 
