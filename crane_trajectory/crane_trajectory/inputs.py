@@ -9,7 +9,11 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from crane_common.crane import CraneDescription
 from crane_trajectory.laws import LAWS
+
+# the default crane: one description for every stage
+_CRANE = CraneDescription()
 
 ROBUST = ("none", "zv", "zvd")
 _INF = math.inf
@@ -33,16 +37,17 @@ def _positive(owner: str, name: str, value: Any, allow_inf: bool = False) -> Non
 
 @dataclass(frozen=True)
 class CraneMasses:
-    """Masses [kg] and gravity [m/s^2] (paper 000 Table 1 defaults).
+    """Masses [kg] and gravity [m/s^2]; the defaults are the shared crane description's
+    (:class:`crane_common.crane.CraneDescription`, paper 000 Table 1).
 
     The trolley axis moves :math:`m_1 = ` ``trolley_mass``; the gantry axis moves
     :math:`m_1 = ` ``trolley_mass + gantry_mass``; the load is :math:`m_2 = ` ``payload_mass``.
     """
 
-    trolley_mass: float = 25_000.0
-    gantry_mass: float = 150_000.0
-    payload_mass: float = 30_000.0
-    gravity: float = 9.81
+    trolley_mass: float = _CRANE.trolley_mass
+    gantry_mass: float = _CRANE.gantry_mass
+    payload_mass: float = _CRANE.payload_mass
+    gravity: float = _CRANE.gravity
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -59,12 +64,13 @@ class AxisLimits:
 
     ``max_force`` is :math:`F_{max}` [N], ``max_force_rate`` :math:`F'_{max}` [N/s];
     ``max_acceleration`` [m/s^2] and ``max_jerk`` [m/s^3] bound the suspension point (``inf``:
-    none); positions [m] bound the suspension point along the path.
+    none); positions [m] bound the suspension point along the path. The defaults are the
+    shared crane description's trolley drive.
     """
 
-    max_velocity: float = 2.0
-    max_force: float = 60_000.0
-    max_force_rate: float = 200_000.0
+    max_velocity: float = _CRANE.trolley_max_speed
+    max_force: float = _CRANE.trolley_max_force
+    max_force_rate: float = _CRANE.max_force_rate
     max_acceleration: float = _INF
     max_jerk: float = _INF
     min_position: float = -_INF
@@ -89,13 +95,16 @@ class AxisLimits:
 
 @dataclass(frozen=True)
 class HoistLimits:
-    """Hoist limits: rope speed [m/s], acceleration [m/s^2], jerk [m/s^3], length [m]."""
+    """Hoist limits: rope speed [m/s], acceleration [m/s^2], jerk [m/s^3], length [m].
 
-    max_rate: float = 2.0
-    max_accel: float = 1.0
+    The defaults are the shared crane description's hoist (it has no jerk limit: 2 m/s^3).
+    """
+
+    max_rate: float = _CRANE.hoist_max_rate
+    max_accel: float = _CRANE.hoist_max_accel
     max_jerk: float = 2.0
-    min_length: float = 2.0
-    max_length: float = 50.0
+    min_length: float = _CRANE.rope_min
+    max_length: float = _CRANE.rope_max
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
