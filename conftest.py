@@ -1,32 +1,71 @@
 """Test-session set-up shared by every package's tests.
 
 Each pytest run gets its own ROS domain (unless the caller set ROS_DOMAIN_ID), and DDS
-discovery stays on this machine, so parallel runs and other ROS graphs never cross.
+discovery stays on this machine, so parallel runs and other ROS graphs never cross. Under
+pytest-xdist (make test runs ``-n 2``) each worker process takes the next domain after the
+run's own, so two workers never see each other's nodes either.
 """
 
 from __future__ import annotations
 
 import os
 import random
+import time
+from collections.abc import Callable, Iterator
+
+import pytest
 
 # Domains 1..100: Fast DDS maps a domain to UDP ports 7400 + 250 * id, and ids above ~101
 # collide with the Linux ephemeral port range.
+DOMAINS = 100
 if "ROS_DOMAIN_ID" not in os.environ:
-    os.environ["ROS_DOMAIN_ID"] = str(random.SystemRandom().randint(1, 100))
+    os.environ["ROS_DOMAIN_ID"] = str(random.SystemRandom().randint(1, DOMAINS))
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
 
+def _worker_domain(run_domain: int, worker: int) -> int:
+    """xdist worker ``worker``'s domain: that many after the run's own (1..100 round)."""
+    return (run_domain - 1 + worker) % DOMAINS + 1
+
+
+# An xdist worker (gw0, gw1, ...; xdist sets the variable before conftest is imported)
+# inherited the run's domain from the controller and moves on to its own. Once per process:
+# the processes a test starts inherit the worker's domain as it is.
+_worker = os.environ.get("PYTEST_XDIST_WORKER", "")
+if _worker.startswith("gw") and os.environ.get("CRANE_TEST_WORKER_DOMAIN") != _worker:
+    os.environ["ROS_DOMAIN_ID"] = str(
+        _worker_domain(int(os.environ["ROS_DOMAIN_ID"]), int(_worker[2:]))
+    )
+    os.environ["CRANE_TEST_WORKER_DOMAIN"] = _worker
+
+
 def pytest_report_header(config):
-    return f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']} (this run's own ROS domain)"
+    domain = int(os.environ["ROS_DOMAIN_ID"])
+    workers = getattr(config.option, "numprocesses", None)
+    if workers:  # xdist's -n (an int by now, "auto" resolved)
+        return (
+            f"ROS_DOMAIN_ID={domain} (this run's own ROS domain); xdist worker gwN takes "
+            f"{domain} + N (one domain each)"
+        )
+    return f"ROS_DOMAIN_ID={domain} (this run's own ROS domain)"
+
+
+def pytest_collection_modifyitems(config, items):
+    """Tests that share a module-scoped fixture of a test module (test_crane_sim_shaping's
+    unshaped_10m) go to one xdist worker, which builds it once: ``--dist loadgroup`` (make
+    test) keeps an ``xdist_group`` together and spreads everything else."""
+    for item in items:
+        if item.get_closest_marker("xdist_group"):
+            continue  # a group of its own choosing (the process graphs) keeps it together
+        info = getattr(item, "_fixtureinfo", None)
+        for name in item.fixturenames if info else ():
+            defs = info.name2fixturedefs.get(name)
+            if defs and defs[-1].scope != "function" and defs[-1].baseid:
+                item.add_marker(pytest.mark.xdist_group(f"{defs[-1].baseid}::{name}"))
 
 
 # --- fixtures for tests that spin real nodes -------------------------------------------
 # rclpy is imported lazily so the pure-core tests never load it.
-
-import time  # noqa: E402
-from collections.abc import Callable, Iterator  # noqa: E402
-
-import pytest  # noqa: E402
 
 
 @pytest.fixture

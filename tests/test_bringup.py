@@ -14,7 +14,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-pytestmark = pytest.mark.integration
+# Whole graphs as processes (four to six each): under pytest-xdist they run one at a time on
+# one worker (the group), as two at once on two cores missed bringup's connect timeout.
+pytestmark = [pytest.mark.integration, pytest.mark.xdist_group("process-graphs")]
 
 BIN = Path(sys.executable).parent
 EXPECTED_TOPICS = {

@@ -13,6 +13,9 @@ from crane_bringup.metrics import settling_time, sway_period
 from crane_bringup.offline import run_case
 from crane_bringup.scenario import variant
 
+# Whole closed-loop scenario runs (up to ~20 s each): the full suite, not the quick tier.
+pytestmark = pytest.mark.slow
+
 _scenario = variant
 
 

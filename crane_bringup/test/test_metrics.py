@@ -86,6 +86,7 @@ def test_json_has_null_for_nan_and_plain_numbers_for_numpy():
     }
 
 
+@pytest.mark.slow  # crane-offline paper-001 end to end
 def test_offline_json_is_strict_json_with_the_kept_axes_as_null(tmp_path):
     from crane_bringup import offline
 

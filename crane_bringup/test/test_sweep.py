@@ -130,6 +130,7 @@ def _metrics(out):
     return table[["case", "case_id", "shaper.kind", "sim.rope_length_bias", *sweep.METRICS]]
 
 
+@pytest.mark.slow  # a Dask LocalCluster of worker processes
 def test_two_workers_one_worker_and_a_resume_give_the_same_table(tmp_path, capsys):
     import pandas as pd
 
@@ -154,6 +155,7 @@ def test_two_workers_one_worker_and_a_resume_give_the_same_table(tmp_path, capsy
     assert meta["scenario"] == "paper-000" and len(meta["vary"]) == 3
 
 
+@pytest.mark.slow  # a Dask LocalCluster of worker processes
 def test_report_redraws_the_summary_and_the_shaper_plot(tmp_path, capsys):
     out = tmp_path / "c"
     args = ["paper-000", "--vary", "duration=2", "--vary", "shaper.kind=none,zvd"]
