@@ -85,7 +85,9 @@ class BagWriter:
         self._connections: dict[str, Any] = {}
         self.counts: dict[str, int] = {}
 
-    def write_raw(self, topic: str, msgtype: str, log_time_ns: int, cdr: bytes) -> None:
+    def write_raw(
+        self, topic: str, msgtype: str, log_time_ns: int, cdr: bytes | memoryview
+    ) -> None:
         conn = self._connections.get(topic)
         if conn is None:
             conn = self._writer.add_connection(topic, msgtype, typestore=self.store)
@@ -99,7 +101,7 @@ class BagWriter:
 
     def flush(self) -> None:
         """Put everything written so far into the file as whole MCAP chunks."""
-        storage = self._writer.storage
+        storage: Any = self._writer.storage  # rosbags' MCAP writer, beyond its protocol
         if storage is not None and storage.chunk.bio.tell():
             storage.close_chunk()
             storage.bio.flush()

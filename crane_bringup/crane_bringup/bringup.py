@@ -459,6 +459,7 @@ def main(argv: list[str] | None = None) -> int:
                 if outcome.fault_stop is not None:
                     summary[sc.name] = {"fault_stop": outcome.fault_stop, "wall_s": wall}
                 break
+            assert outcome.metrics is not None
             assert outcome.stepping_s is not None and outcome.timing is not None
             head = f"{sc.name} ({wall:.1f} s wall, {outcome.stepping_s:.1f} s of it stepping)"
             print(format_summary(head, outcome.metrics))

@@ -17,6 +17,7 @@ frames, it never holds up the lockstep ring or the drive.
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
 
 from rclpy.node import Node
@@ -57,7 +58,7 @@ class FoxgloveBridge(Node):
             self.create_subscription(
                 message_class(msgtype),
                 topic,
-                lambda cdr, topic=topic, msgtype=msgtype: self._forward(topic, msgtype, cdr),
+                functools.partial(self._forward, topic, msgtype),  # called with the CDR
                 _VIEW_QOS,
                 raw=True,
             )

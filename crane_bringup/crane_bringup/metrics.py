@@ -354,9 +354,10 @@ def fault_stop_metrics(run: RunArrays, watch: FaultStopWatch) -> dict[str, Any]:
         "residual_sway_rad": None,
         "trolley_position_m": float(run.trolley_position[-1]) if len(run.t) else None,
     }
-    if watch.at_rest:
-        rest = run.t >= watch.rest_since - 1e-9
-        out["stopped_after_s"] = float(watch.rest_since - watch.t_fault)
+    rest_since = watch.rest_since  # set whenever at_rest
+    if watch.at_rest and rest_since is not None:
+        rest = run.t >= rest_since - 1e-9
+        out["stopped_after_s"] = float(rest_since - watch.t_fault)
         out["residual_sway_rad"] = float(np.max(run.sway[rest]))
     return out
 

@@ -97,7 +97,9 @@ def run_offline(
     goal_ids: list[dict[str, Any]] = []
     goal_by_id: dict[int, dict[str, Any]] = {}
     running_goal = None
-    log = {k: [] for k in ("t", "x", "v", "y", "rope", "ax", "ay", "ft", "fg")}
+    log: dict[str, list[float]] = {
+        k: [] for k in ("t", "x", "v", "y", "rope", "ax", "ay", "ft", "fg")
+    }
     prev_t = 0.0
 
     def write(topic: str, msg, ns: int) -> None:

@@ -84,7 +84,7 @@ class ScenarioPlayer(Node):
         self._demand = JoystickAction(enable=False)
         self._goal_handle = None
         self._pending: list[Any] = []  # futures the joystick of this step waits for
-        self._held_stamp = None
+        self._held_stamp: Time | None = None  # of the last state logged
         self._ahead_ns: int | None = None  # stamp of the next step's joystick, sent ahead
         self._period_ns = round(NS_PER_S / scenario.control_rate)
         self._joy_pub = (
@@ -275,7 +275,8 @@ class ScenarioPlayer(Node):
         if any(not isinstance(a, JoystickAction) for a in self._timeline.peek(t)):
             return
         for action in self._timeline.due(t):
-            self._demand = action
+            if isinstance(action, JoystickAction):  # all are (peeked above)
+                self._demand = action
         sec, nanosec = divmod(nxt, NS_PER_S)
         self._publish_joystick(Time(sec=sec, nanosec=nanosec))
         self._ahead_ns = nxt
@@ -375,10 +376,11 @@ class ScenarioPlayer(Node):
             self._publish_joystick()  # the step held back for an answer is released
 
     def _release(self) -> None:
-        if self._pending and all(f.done() for f in self._pending):
+        held = self._held_stamp  # set: a step is pending only once its state has come
+        if held is not None and self._pending and all(f.done() for f in self._pending):
             self._pending.clear()
             self._publish_joystick()
-            self._publish_ahead(stamp_ns(self._held_stamp))
+            self._publish_ahead(stamp_ns(held))
 
     def _publish_joystick(self, stamp=None) -> None:
         if self._joy_pub is None:

@@ -12,6 +12,7 @@ written out, so a SIGKILL loses at most that much; SIGINT or SIGTERM closes the 
 from __future__ import annotations
 
 import argparse
+import functools
 import struct
 import sys
 import time
@@ -117,7 +118,7 @@ class Recorder(Node):
             self._recorded_subs[topic] = self.create_subscription(
                 message_class(msgtype),
                 topic,
-                lambda cdr, topic=topic, msgtype=msgtype: self._on_message(topic, msgtype, cdr),
+                functools.partial(self._on_message, topic, msgtype),  # called with the CDR
                 qos,
                 raw=True,
             )

@@ -223,13 +223,11 @@ def _event(where: str, raw: Any, duration: float) -> Event:
         enable = j.get("enable", True)
         if not isinstance(enable, bool):
             raise ScenarioError(f"{where}.joystick.enable must be true or false")
-        action: Action = JoystickAction(
-            *(
-                _number(f"{where}.joystick.{a}", j.get(a, 0.0), -1.0, 1.0)
-                for a in ("trolley", "gantry", "hoist")
-            ),
-            enable=enable,
+        trolley, gantry, hoist = (
+            _number(f"{where}.joystick.{a}", j.get(a, 0.0), -1.0, 1.0)
+            for a in ("trolley", "gantry", "hoist")
         )
+        action: Action = JoystickAction(trolley, gantry, hoist, enable=enable)
     elif kind == "move_to":
         m = _mapping(
             f"{where}.move_to",

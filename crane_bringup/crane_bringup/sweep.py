@@ -146,13 +146,14 @@ def plan_cases(
         from scipy.stats import qmc
 
         unit = qmc.LatinHypercube(d=len(bounded), seed=seed).random(lhs_samples)
-        lo = np.array([v.bounds[0] for v in bounded])
-        hi = np.array([v.bounds[1] for v in bounded])
+        bounds = [v.bounds for v in bounded if v.bounds is not None]
+        lo = np.array([b[0] for b in bounds])
+        hi = np.array([b[1] for b in bounds])
         points = [
             {v.name: float(x) for v, x in zip(bounded, row, strict=True)}
             for row in qmc.scale(unit, lo, hi)
         ]
-    cases = []
+    cases: list[Case] = []
     for combo in product(*(v.values for v in grid)):
         for point in points:
             settings = {**dict(zip([v.name for v in grid], combo, strict=True)), **point}
@@ -300,7 +301,7 @@ def run_one(base: Scenario, case: Case, revision: str) -> dict[str, Any]:
         trace, result = run_case(sc)
         row.update(case_metrics(trace, result, sc))
         row["error"] = ""
-    except Exception as exc:  # noqa: BLE001 - the row records it
+    except Exception as exc:  # whatever a case raises, the row records it
         row.update(dict.fromkeys(METRICS, math.nan))
         row["error"] = f"{type(exc).__name__}: {exc}"
     row["wall_s"] = time.perf_counter() - started
@@ -438,7 +439,7 @@ def _warm_up() -> None:
 def _cores() -> int:
     import os
 
-    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
 def load_table(out: Path):

@@ -19,10 +19,13 @@ from rcl_interfaces.msg import (
     SetParametersResult,
 )
 from rclpy.clock import Clock, ClockType
+from rclpy.context import Context
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
+from rclpy.timer import Timer
 
 from crane_common.params import ParamSpec
 
@@ -137,7 +140,7 @@ class ValidatedParameters:
         commit(build(dict(self.values)))
         node.add_on_set_parameters_callback(self._on_set)
 
-    def _on_set(self, params) -> SetParametersResult:
+    def _on_set(self, params: list[Parameter]) -> SetParametersResult:
         candidate = dict(self.values)
         for param in params:
             spec = self._specs.get(param.name)
@@ -356,7 +359,7 @@ def barrier_report(barrier: Any) -> tuple[dict[str, Any], str]:
     return values, warning
 
 
-def wall_timer(node: Node, period_s: float, callback: Callable[[], None]):
+def wall_timer(node: Node, period_s: float, callback: Callable[[], None]) -> Timer:
     """A timer on the steady clock, independent of use_sim_time."""
     return node.create_timer(period_s, callback, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
@@ -365,7 +368,7 @@ def wall_now() -> float:
     return time.monotonic()
 
 
-def make_executor(kind: str, context=None):
+def make_executor(kind: str, context: Context | None = None) -> Executor:
     """``single_threaded`` (rclpy's default) or ``events`` (rclpy.experimental)."""
     if kind == "events":
         from rclpy.experimental import EventsExecutor

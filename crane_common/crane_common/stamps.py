@@ -2,10 +2,19 @@
 
 from __future__ import annotations
 
+from typing import Protocol
+
 NS_PER_S = 1_000_000_000
 
 
-def stamp_ns(stamp) -> int:
+class Stamp(Protocol):
+    """What a ``builtin_interfaces/Time`` has: whole seconds and nanoseconds."""
+
+    sec: int
+    nanosec: int
+
+
+def stamp_ns(stamp: Stamp) -> int:
     """``builtin_interfaces/Time`` (anything with sec and nanosec) to integer nanoseconds."""
     return stamp.sec * NS_PER_S + stamp.nanosec
 

@@ -17,6 +17,7 @@ and the miss is counted).
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 from action_msgs.srv import CancelGoal
@@ -41,7 +42,7 @@ from crane_common.ros import (
     wall_timer,
 )
 from crane_common.stamps import NS_PER_S, stamp_ns
-from crane_drive.bridge import BridgeParams, DriveBridge, DriveState
+from crane_drive.bridge import BridgeCommand, BridgeParams, DriveBridge, DriveState
 from crane_drive.config import NODE_SPECS, SOURCES, build_params
 from crane_drive.messages import estimate_message, to_reading
 from crane_interfaces.msg import DriveForce, SwayAngle, TrolleyState, VelocityReference
@@ -67,8 +68,8 @@ REFERENCE_WRITERS = ("shaper", "trajectory")
 class DriveNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("drive", namespace="crane", **kwargs)
-        self.bridge: DriveBridge | None = None
-        self.last_command = None
+        self.bridge: DriveBridge  # made by the parameter gate's first commit (below)
+        self.last_command: BridgeCommand | None = None
         self.cancel_requests = 0
         self._gate = ValidatedParameters(
             self, crane_desc.SPECS + NODE_SPECS, build_params, self._commit
@@ -96,7 +97,7 @@ class DriveNode(Node):
             sub = self.create_subscription(
                 VelocityReference,
                 f"{name}/velocity_reference",
-                lambda msg, name=name: self._on_reference(name, msg),
+                functools.partial(self._on_reference, name),  # called with the message
                 CONTROL_QOS,
             )
             self._writer_guards[name] = WriterGuard(self, sub, trusted, max_writers=1)
@@ -107,7 +108,7 @@ class DriveNode(Node):
         Diagnostics(self, self._report)
 
     def _commit(self, params: BridgeParams) -> None:
-        if self.bridge is None:
+        if getattr(self, "bridge", None) is None:
             self.bridge = DriveBridge(params)
         else:
             self.bridge.update_params(params)

@@ -57,7 +57,7 @@ OPERATOR_SOURCES = ("scenario_player", "teleop", "/joy_node")
 class ShaperNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("shaper", namespace="crane", **kwargs)
-        self.stage: ShaperStage | None = None
+        self.stage: ShaperStage  # made by the parameter gate's first commit (below)
         self._rope = crane_desc.CraneDescription().rope_min
         self._state_time_s = 0.0
         self._gate = ValidatedParameters(
@@ -94,14 +94,14 @@ class ShaperNode(Node):
 
     def _build(self, values: dict[str, Any]) -> ShaperConfig:
         config = build_config(values)
-        if self.stage is not None:
+        if getattr(self, "stage", None) is not None:  # None: the first build
             # reconfigure validates everything first and raises before changing anything;
             # only a valid configuration is swapped in.
             self.stage.reconfigure(config, self._rope)
         return config
 
     def _commit(self, config: ShaperConfig) -> None:
-        if self.stage is None:
+        if getattr(self, "stage", None) is None:
             self.stage = ShaperStage(config, self._rope)
 
     def _now_s(self) -> float:
@@ -110,6 +110,7 @@ class ShaperNode(Node):
         return self._state_time_s
 
     def _take(self, demand: Demand | str) -> None:
+        reason: str | None
         if isinstance(demand, str):
             reason = demand
             self.stage.reject(reason, self._now_s())

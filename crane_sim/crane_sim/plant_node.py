@@ -68,8 +68,9 @@ FREE_RUN_FACTOR = 4.0
 class PlantNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("plant", namespace="crane", **kwargs)
-        self._plant: CranePlant | None = None
-        self._params: CraneParams | None = None
+        # Both set by the parameter gate's first commit (in ValidatedParameters, below).
+        self._plant: CranePlant
+        self._params: CraneParams
         self.crane = crane_desc.CraneDescription()
         self.rejected: dict[str, int] = {}
         self.steps = 0
@@ -108,7 +109,8 @@ class PlantNode(Node):
     def _build(self, values: dict[str, Any]):
         params = build_params(values)
         crane = crane_desc.CraneDescription.from_parameters(values)
-        started = self._plant is not None and self._plant.steps > 0
+        plant: CranePlant | None = getattr(self, "_plant", None)  # None: the first build
+        started = plant is not None and plant.steps > 0
         if started:
             # The integrator's state belongs to one set of physics: changing the crane under
             # a running simulation would make the recorded run mean nothing.
@@ -126,7 +128,7 @@ class PlantNode(Node):
     def _commit(self, built) -> None:
         params, crane, values = built
         self.crane = crane
-        if self._plant is None or self._plant.steps == 0:
+        if getattr(self, "_plant", None) is None or self._plant.steps == 0:
             self._plant = CranePlant(params, **initial_state(values))
         self._params = params
         if hasattr(self, "_barrier"):
@@ -155,7 +157,7 @@ class PlantNode(Node):
     @property
     def _at_end(self) -> bool:
         """The step at pause_at is published (the plant's time is that of its last step)."""
-        return self._plant is not None and 0.0 < self._pause_at <= self._plant.time + 1e-9
+        return 0.0 < self._pause_at <= self._plant.time + 1e-9
 
     @property
     def _holding(self) -> bool:
@@ -340,16 +342,13 @@ class PlantNode(Node):
     def _report(self):
         values = {**self.counters(), "clock_mode": self._mode, "paused": self._paused}
         values["at_pause_at"] = self._at_end
-        if self._plant is not None:
-            values["sim_time_s"] = f"{self._plant.time:.3f}"
+        values["sim_time_s"] = f"{self._plant.time:.3f}"
         if self._quick_stop is not None:
             return ERROR, "drive lost: quick stop on the drives' own ramps", values
         if self.rejected:
             return WARN, "drive forces rejected (held the last valid one)", values
         if self._barrier.counters.timed_out:
             return WARN, "lockstep steps timed out waiting for the drive force", values
-        if self._plant is None:
-            return ERROR, "no plant", values
         state = "paused" if self._paused else "holding at pause_at" if self._at_end else "running"
         return OK, state, values
 

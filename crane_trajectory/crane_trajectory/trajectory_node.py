@@ -60,7 +60,7 @@ def _axis(value: float) -> float:
 class TrajectoryNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("trajectory", namespace="crane", **kwargs)
-        self.stage: TrajectoryStage | None = None
+        self.stage: TrajectoryStage  # made by the parameter gate's first commit (below)
         self._handles: dict[bytes, Any] = {}  # the goals the stage has, by goal id
         self._outcomes: dict[bytes, Any] = {}  # their outcomes, until the result is sent
         self._last_state: StepState | None = None
@@ -105,12 +105,13 @@ class TrajectoryNode(Node):
 
     def _build(self, values: dict[str, Any]) -> TrajectoryConfig:
         config = build_config(values)
-        if self.stage is not None and self.stage.busy and config != self.stage.config:
+        stage: TrajectoryStage | None = getattr(self, "stage", None)  # None: the first build
+        if stage is not None and stage.busy and config != stage.config:
             raise ValueError("planner and crane parameters cannot change while a move runs")
         return config
 
     def _commit(self, config: TrajectoryConfig) -> None:
-        if self.stage is None:
+        if getattr(self, "stage", None) is None:
             self.stage = TrajectoryStage(config)
         else:
             self.stage.config = config
