@@ -93,17 +93,15 @@ class DriveState:
 
     def is_finite(self) -> bool:
         """True when no field is NaN or infinite."""
-        return all(
-            math.isfinite(v)
-            for v in (
-                self.stamp_s,
-                self.trolley_position,
-                self.trolley_velocity,
-                self.gantry_position,
-                self.gantry_velocity,
-                self.rope_length,
-                self.rope_rate,
-            )
+        isfinite = math.isfinite  # checked every step: no generator
+        return (
+            isfinite(self.stamp_s)
+            and isfinite(self.trolley_position)
+            and isfinite(self.trolley_velocity)
+            and isfinite(self.gantry_position)
+            and isfinite(self.gantry_velocity)
+            and isfinite(self.rope_length)
+            and isfinite(self.rope_rate)
         )
 
     def position(self, axis: str) -> float:
@@ -344,6 +342,9 @@ class DriveBridge:
     shaper_design : callable, optional
         ``omega [rad/s] -> ImpulseShaper`` used for stops, hand-overs and soft limits.
         Default: ZV with ``params.sway_damping_ratio``. The node passes the active shaper's.
+        It must be a function of ``omega`` alone: its shapers are memoized by ``omega`` (and
+        ``params.sway_damping_ratio``), since the rope, and so the shaper, changes only
+        while hoisting.
     braking_model : callable, optional
         ``speed [m/s] -> distance [m]`` for the soft limits (default: the shaped-ramp
         model with the shaper's centroid, :func:`~crane_drive.soft_limits.braking_distance`).
@@ -374,6 +375,8 @@ class DriveBridge:
         self._reading_stamp: float | None = None
         self._positioning = False  # the last active source was a move
         self.hoist = HoistLimiter(self.params.hoist)
+        #: the shapers designed so far, by (omega, damping ratio): see ``_shaper``
+        self._shapers: dict[tuple[float, float], ImpulseShaper] = {}
         self._state: DriveState | None = None
         self._t_prev: float | None = None
         self._open_loop = False
@@ -438,15 +441,29 @@ class DriveBridge:
         self.hoist.params = params.hoist
 
     # ------------------------------------------------------------------- step
+    def _shaper(self, omega: float) -> ImpulseShaper:
+        """The design's shaper at ``omega``, designed once per frequency.
+
+        Every speed-mode step asks for one; without the memo that was a new ZV shaper (and
+        its validation) per axis and step, at a rope that changes only while hoisting.
+        """
+        key = (omega, self.params.sway_damping_ratio)
+        shaper = self._shapers.get(key)
+        if shaper is None:
+            if len(self._shapers) >= 64:  # hoisting: a new rope each step
+                self._shapers.clear()
+            shaper = self._shapers[key] = self._shaper_design(omega)
+        return shaper
+
     def _shaper_speed_mode(self, rope_m: float) -> ImpulseShaper:
-        return self._shaper_design(sway_frequency_speed_mode(self.params.gravity_m_s2, rope_m))
+        return self._shaper(sway_frequency_speed_mode(self.params.gravity_m_s2, rope_m))
 
     def _shaper_force_mode(self, axis: _Axis, rope_m: float) -> ImpulseShaper:
         p = axis.params
         omega = sway_frequency_force_mode(
             self.params.gravity_m_s2, rope_m, p.axis_mass_kg, p.payload_mass_kg
         )
-        return self._shaper_design(omega)
+        return self._shaper(omega)
 
     def _ff_stop_force(self, axis: _Axis, ramp: ShapedRamp, t_s: float, dt_s: float) -> float:
         target = axis.params.total_mass_kg * ramp.mean_derivative(t_s, self.params.control_period_s)
@@ -630,9 +647,12 @@ class DriveBridge:
             mismatch = axis.v_prev - current
             if abs(mismatch) > 1e-9:
                 axis.offsets.append(ShapedRamp(now_s, mismatch, p.decel_max_m_s2, shaper))
-        v = v_b + math.fsum(o.value(now_s) for o in axis.offsets)
-        a = a_b + math.fsum(o.derivative(now_s) for o in axis.offsets)
-        axis.offsets = [o for o in axis.offsets if not o.done(now_s)]
+        if axis.offsets:
+            v = v_b + math.fsum(o.value(now_s) for o in axis.offsets)
+            a = a_b + math.fsum(o.derivative(now_s) for o in axis.offsets)
+            axis.offsets = [o for o in axis.offsets if not o.done(now_s)]
+        else:  # the sums of no offsets, fsum(()) == 0.0 (which also turns -0.0 into 0.0)
+            v, a = v_b + 0.0, a_b + 0.0
         axis.v_prev = v
         event = None
         if decision.source is not Source.TRAJECTORY or self.params.soft_limits_on_moves:

@@ -81,13 +81,22 @@ def pendulum_step(
     a_mid = 0.5 * (accel_start + accel_end)
     r_mid = rope + rope_rate * h
     r_end = rope + rope_rate * dt
-    k1t, k1w = rate, angular_acceleration(theta, rate, accel_start, w, rope, rope_rate, g)
+    # angular_acceleration written out (the same expression, term for term): four calls a
+    # step, and the estimator and the reference sway each take a step per control step
+    sin, cos = math.sin, math.cos
+    c = 2.0 * rope_rate
+    f_mid = a_mid - w
+    k1t = rate
+    k1w = -(g * sin(theta) + c * rate + (accel_start - w) * cos(theta)) / rope
     t2, w2 = theta + h * k1t, rate + h * k1w
-    k2t, k2w = w2, angular_acceleration(t2, w2, a_mid, w, r_mid, rope_rate, g)
+    k2t = w2
+    k2w = -(g * sin(t2) + c * w2 + f_mid * cos(t2)) / r_mid
     t3, w3 = theta + h * k2t, rate + h * k2w
-    k3t, k3w = w3, angular_acceleration(t3, w3, a_mid, w, r_mid, rope_rate, g)
+    k3t = w3
+    k3w = -(g * sin(t3) + c * w3 + f_mid * cos(t3)) / r_mid
     t4, w4 = theta + dt * k3t, rate + dt * k3w
-    k4t, k4w = w4, angular_acceleration(t4, w4, accel_end, w, r_end, rope_rate, g)
+    k4t = w4
+    k4w = -(g * sin(t4) + c * w4 + (accel_end - w) * cos(t4)) / r_end
     return (
         theta + dt / 6.0 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t),
         rate + dt / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w),

@@ -138,6 +138,8 @@ class SoftLimitGuard:
         self.braking_model = braking_model
         self.direction = 0  #: +1/-1 while a limit stop is latched, else 0
         self.ramp: ShapedRamp | None = None
+        #: the last shaper's centroid (the bridge passes the same shaper while the rope holds)
+        self._centroid: tuple[ImpulseShaper, float] | None = None
 
     @property
     def active(self) -> bool:
@@ -148,7 +150,10 @@ class SoftLimitGuard:
         """Allowed speed magnitude toward ``direction`` at ``position_m`` [m/s]."""
         s = self.params.remaining(position_m, direction)
         if self.braking_model is None:
-            return max_speed_within(s, self.decel_m_s2, shaper.centroid_s)
+            cached = self._centroid
+            if cached is None or cached[0] is not shaper:
+                cached = self._centroid = (shaper, shaper.centroid_s)
+            return max_speed_within(s, self.decel_m_s2, cached[1])
         return invert_braking_model(self.braking_model, s, 100.0)
 
     def latch_if_needed(

@@ -339,6 +339,10 @@ class SwayAxisLoop:
         self._eta = 1.0  # the positioning law's weight: move_weight while a move runs
         self._healthy_since: float | None = None
         self._mode = SwayControlMode.OFF
+        # the last law's gains and the rope they are for: they change only while hoisting
+        self._gains_law: SwayControlMode | None = None
+        self._gains_rope = math.nan
+        self._gains: list[float] = []
 
     def reset(self) -> None:
         """Forget the motion (after the drive lost its feedback); the estimator starts anew."""
@@ -465,11 +469,15 @@ class SwayAxisLoop:
 
         # --- the law
         if mode is SwayControlMode.POSITIONING:
-            k = self.schedule.gains(mode, rope_m)
+            law = mode
             z = (self._integral, p_err, p_rate, phi, phi_rate)
         else:
-            k = self.schedule.gains(SwayControlMode.DAMPING, rope_m)
+            law = SwayControlMode.DAMPING
             z = (dx, velocity_m_s - v_ref_m_s, phi, phi_rate)
+        if law is not self._gains_law or rope_m != self._gains_rope:
+            self._gains = self.schedule.gains(law, rope_m)
+            self._gains_law, self._gains_rope = law, rope_m
+        k = self._gains
         u_law = -math.fsum(ki * zi for ki, zi in zip(k, z, strict=True))
         weight = self._beta * (self._eta if mode is SwayControlMode.POSITIONING else 1.0)
         # what the law does not command, the correction's speed bleeds away

@@ -32,6 +32,8 @@ import numpy as np
 
 from crane_drive.pendulum import pendulum_step
 
+_dot = np.dot
+
 __all__ = ["EstimatorHealth", "EstimatorParams", "MeasurementStatus", "SwayEstimator"]
 
 
@@ -91,7 +93,11 @@ class EstimatorCounters:
 
 
 class _Step:
-    """One stored control step: its time, the inputs that led to it, the posterior."""
+    """One stored control step: its time, the inputs that led to it, the posterior.
+
+    ``z`` is a tuple of floats and ``p`` an array that nothing changes in place (every
+    update makes new ones), so a step and the filter can share them without copies.
+    """
 
     __slots__ = ("t", "u", "rope", "rope_rate", "dt", "z", "p")
 
@@ -126,8 +132,11 @@ class SwayEstimator:
         self.params = params or EstimatorParams()
         self.counters = EstimatorCounters()
         self._steps: deque[_Step] = deque()
-        self._cache: dict[tuple[float, float, float], tuple[np.ndarray, np.ndarray]] = {}
-        self._z = np.zeros(3)
+        self._cache: dict[
+            tuple[float, float, float], tuple[np.ndarray, np.ndarray, np.ndarray]
+        ] = {}
+        # (theta, theta_rate, w) as floats: read every step, where numpy scalars cost most
+        self._z: tuple[float, float, float] = (0.0, 0.0, 0.0)
         self._p = self._initial_covariance()
         self._t: float | None = None
         self._last_accept_t: float | None = None
@@ -149,17 +158,17 @@ class SwayEstimator:
     @property
     def angle(self) -> float:
         """Estimated rope angle now [rad]."""
-        return float(self._z[0])
+        return self._z[0]
 
     @property
     def rate(self) -> float:
         """Estimated angle rate now [rad/s]."""
-        return float(self._z[1])
+        return self._z[1]
 
     @property
     def disturbance(self) -> float:
         """Estimated horizontal force per unit load mass on the load [m/s^2]."""
-        return float(self._z[2])
+        return self._z[2]
 
     @property
     def angle_std(self) -> float:
@@ -188,7 +197,8 @@ class SwayEstimator:
 
     # ------------------------------------------------------------------ model
     def _transition(self, rope: float, rope_rate: float, dt: float) -> tuple[np.ndarray, ...]:
-        """Linearized transition (about theta = 0) and process noise of one step.
+        """Linearized transition (about theta = 0), its transpose and the process noise of
+        one step.
 
         :math:`\\Phi = I + Ah + A^2h^2/2 + A^3h^3/6` of
         :math:`A = [[0, 1, 0], [a, b, c], [0, 0, 0]]`, :math:`a = -g/L`,
@@ -235,23 +245,17 @@ class SwayEstimator:
         )
         if len(self._cache) > 256:
             self._cache.clear()
-        self._cache[key] = (phi, q)
-        return phi, q
+        hit = self._cache[key] = (phi, phi.T, q)
+        return hit
 
     def _propagate(self, z, p, u, rope, rope_rate, dt):
-        th, om = pendulum_step(
-            float(z[0]),
-            float(z[1]),
-            u,
-            u,
-            float(z[2]),
-            rope,
-            rope_rate,
-            self.params.gravity_m_s2,
-            dt,
-        )
-        phi, q = self._transition(rope + 0.5 * rope_rate * dt, rope_rate, dt)
-        return np.array([th, om, z[2]]), phi @ p @ phi.T + q
+        w = z[2]
+        th, om = pendulum_step(z[0], z[1], u, u, w, rope, rope_rate, self.params.gravity_m_s2, dt)
+        phi, phi_t, q = self._transition(rope + 0.5 * rope_rate * dt, rope_rate, dt)
+        # numpy (BLAS) on purpose: its 3x3 products are fused multiply-adds, which plain
+        # floats cannot reproduce to the bit. np.dot is the same gemm as the @ it replaces
+        # (equal to the bit), with less overhead per call.
+        return (th, om, w), _dot(_dot(phi, p), phi_t) + q
 
     def predict(self, t_s: float, accel_m_s2: float, rope_m: float, rope_rate_m_s: float) -> None:
         """Advance the estimate to ``t_s`` [s].
@@ -263,9 +267,7 @@ class SwayEstimator:
         """
         if self._t is None:
             self._t = t_s
-            self._steps.append(
-                _Step(t_s, accel_m_s2, rope_m, rope_rate_m_s, 0.0, self._z.copy(), self._p.copy())
-            )
+            self._steps.append(_Step(t_s, accel_m_s2, rope_m, rope_rate_m_s, 0.0, self._z, self._p))
             return
         if t_s <= self._t:
             return
@@ -273,9 +275,7 @@ class SwayEstimator:
         rope0 = rope_m - rope_rate_m_s * dt  # the step's rope at its start
         self._z, self._p = self._propagate(self._z, self._p, accel_m_s2, rope0, rope_rate_m_s, dt)
         self._t = t_s
-        self._steps.append(
-            _Step(t_s, accel_m_s2, rope0, rope_rate_m_s, dt, self._z.copy(), self._p.copy())
-        )
+        self._steps.append(_Step(t_s, accel_m_s2, rope0, rope_rate_m_s, dt, self._z, self._p))
         while self._steps[0].t < t_s - self.params.history_s:
             self._steps.popleft()
 
@@ -316,10 +316,11 @@ class SwayEstimator:
             c.too_old += 1
             return "too_old"
         base = self._steps[index]
-        z, p = base.z, base.p
+        z = base.z
+        p00, p01, p02, p10, p11, p12, p20, p21, p22 = base.p.ravel().tolist()
         r = self.params.angle_noise_rad**2 + 1e-12
-        s = float(p[0, 0]) + r
-        nu = angle_rad - float(z[0])
+        s = p00 + r
+        nu = angle_rad - z[0]
         if nu * nu > self.params.gate_sigma**2 * s:
             c.outliers += 1
             self._outliers_in_row += 1
@@ -327,10 +328,18 @@ class SwayEstimator:
                 self._relock()
             return "outlier"
         self._outliers_in_row = 0
-        gain = p[:, 0] / s
-        z = z + gain * nu
-        p = p - np.outer(gain, p[0, :])
-        p = 0.5 * (p + p.T)
+        # The Kalman update, element by element as numpy would do it (gain = P[:, 0] / s,
+        # z + gain nu, P - outer(gain, P[0, :]), then (P + P^T) / 2): the same operations
+        # on the same floats, without numpy's cost per call on 3-vectors.
+        g0, g1, g2 = p00 / s, p10 / s, p20 / s
+        z = (z[0] + g0 * nu, z[1] + g1 * nu, z[2] + g2 * nu)
+        m00, m01, m02 = p00 - g0 * p00, p01 - g0 * p01, p02 - g0 * p02
+        m10, m11, m12 = p10 - g1 * p00, p11 - g1 * p01, p12 - g1 * p02
+        m20, m21, m22 = p20 - g2 * p00, p21 - g2 * p01, p22 - g2 * p02
+        s01, s02, s12 = 0.5 * (m01 + m10), 0.5 * (m02 + m20), 0.5 * (m12 + m21)
+        p = np.array(
+            [0.5 * (m00 + m00), s01, s02, s01, 0.5 * (m11 + m11), s12, s02, s12, 0.5 * (m22 + m22)]
+        ).reshape(3, 3)
         base.z, base.p = z, p
         for k in range(index + 1, len(self._steps)):
             step, prev = self._steps[k], self._steps[k - 1]
@@ -338,7 +347,7 @@ class SwayEstimator:
                 prev.z, prev.p, step.u, step.rope, step.rope_rate, step.dt
             )
         last = self._steps[-1]
-        self._z, self._p = last.z.copy(), last.p.copy()
+        self._z, self._p = last.z, last.p
         self._last_accept_t = self._t
         c.accepted += 1
         return "accepted"
@@ -363,8 +372,8 @@ class SwayEstimator:
         self._outliers_in_row = 0
         p0 = self._initial_covariance()
         for step in self._steps:
-            step.p = p0.copy()
-        self._p = p0.copy()
+            step.p = p0
+        self._p = p0
 
     def reset(self) -> None:
         """Forget the estimate (as new); the counters go on, as /diagnostics counts do."""
