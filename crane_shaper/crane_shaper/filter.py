@@ -71,6 +71,7 @@ Stop
 
 from __future__ import annotations
 
+import bisect
 import math
 import numbers
 from dataclasses import dataclass, field
@@ -146,12 +147,16 @@ class ShapedSample:
 
 @dataclass
 class _Segment:
-    """One shaper and the span of limiter history (node phases/times) whose increments it owns."""
+    """One shaper and the span of limiter history (node phases/times) whose increments it owns.
+
+    Amplitudes and phases are plain floats: the filter evaluates a few impulses per step,
+    where numpy's per-call overhead is most of the cost.
+    """
 
     kind: str
     damping_ratio: float
-    amplitudes: np.ndarray
-    phases_rad: np.ndarray  # theta_j = omega_n t_j
+    amplitudes: tuple[float, ...]
+    phases_rad: tuple[float, ...]  # theta_j = omega_n t_j
     start_phase: float
     start_time: float
     start_value: float
@@ -161,7 +166,46 @@ class _Segment:
 
     @property
     def max_phase(self) -> float:
-        return float(self.phases_rad[-1])
+        return self.phases_rad[-1]
+
+
+def _segment(kind: str, damping_ratio: float, phase: float, time: float, value: float) -> _Segment:
+    """The segment of shaper ``kind`` owning the increments from the node (phase, time, value)."""
+    amplitudes, phases = shaper_phases(kind, damping_ratio)
+    return _Segment(
+        kind,
+        damping_ratio,
+        tuple(float(a) for a in amplitudes),
+        tuple(float(t) for t in phases),
+        phase,
+        time,
+        value,
+    )
+
+
+def _interp(x: float, xs: list[float], ys: list[float], lo: int, hi: int) -> float:
+    """``numpy.interp(x, xs[lo:hi], ys[lo:hi])`` for one finite ``x``, the same arithmetic.
+
+    numpy's own steps: the node ``j`` with ``xs[j] <= x < xs[j + 1]`` (ends held), the node
+    value on a node, else ``slope * (x - xs[j]) + ys[j]``, retried from the right node if
+    that is NaN (kept, so the result is numpy's to the bit).
+    """
+    j = bisect.bisect_right(xs, x, lo, hi) - 1
+    if j < lo:
+        return ys[lo]
+    if j >= hi - 1:
+        return ys[hi - 1]
+    x0 = xs[j]
+    if x0 == x:
+        return ys[j]
+    y0, y1 = ys[j], ys[j + 1]
+    slope = (y1 - y0) / (xs[j + 1] - x0)
+    result = slope * (x - x0) + y0
+    if result != result:
+        result = slope * (x - xs[j + 1]) + y1
+        if result != result and y0 == y1:
+            result = y0
+    return result
 
 
 class ShapingFilter:
@@ -181,6 +225,8 @@ class ShapingFilter:
         self, params: FilterParams, natural_frequency_rad_s: float, initial_value: float = 0.0
     ) -> None:
         self._params = params
+        self._floor_params: FilterParams | None = None  # the params _floor was taken from
+        self._floor = 0.0
         self._omega = self._check_frequency(natural_frequency_rad_s)
         self.reset(initial_value)
 
@@ -188,29 +234,17 @@ class ShapingFilter:
     def reset(self, value: float = 0.0) -> None:
         """Forget the history; hold ``value`` (output, limiter and history) from now on."""
         v = self._check_demand(value, "value")
-        self._capacity = 1024
-        self._phase = np.empty(self._capacity)
-        self._time = np.empty(self._capacity)
-        self._value = np.empty(self._capacity)
+        # The history: node phases, times and limiter values, as plain lists (one node per
+        # step, read by bisection); nodes before _start are dead and dropped now and then.
+        self._phase = [0.0]
+        self._time = [0.0]
+        self._value = [v]
         self._start = 0
-        self._end = 1
-        self._phase[0] = 0.0
-        self._time[0] = 0.0
-        self._value[0] = v
         self._steps = 0
         self._base = v
         self._output = v
-        amplitudes, phases = shaper_phases(self._params.kind, self._params.damping_ratio)
         self._segments = [
-            _Segment(
-                get_spec(self._params.kind).name,
-                self._params.damping_ratio,
-                amplitudes,
-                phases,
-                0.0,
-                0.0,
-                v,
-            )
+            _segment(get_spec(self._params.kind).name, self._params.damping_ratio, 0.0, 0.0, v)
         ]
 
     @property
@@ -239,7 +273,7 @@ class ShapingFilter:
     @property
     def limited(self) -> float:
         """Rate-limiter output at the latest node."""
-        return float(self._value[self._end - 1])
+        return self._value[-1]
 
     @property
     def active_shapers(self) -> int:
@@ -249,7 +283,7 @@ class ShapingFilter:
     @property
     def history_length(self) -> int:
         """Number of history nodes held."""
-        return self._end - self._start
+        return len(self._value) - self._start
 
     def set_shaper(self, kind: str, damping_ratio: float | None = None) -> None:
         """Change the shaper for input from now on, without a jump (module docstring)."""
@@ -265,15 +299,9 @@ class ShapingFilter:
         current = self._segments[-1]
         if spec.name == current.kind and zeta == current.damping_ratio:
             return
-        last = self._end - 1
-        phase, time, value = (
-            float(self._phase[last]),
-            float(self._time[last]),
-            float(self._value[last]),
-        )
+        phase, time, value = self._phase[-1], self._time[-1], self._value[-1]
         current.end_phase, current.end_time, current.end_value = phase, time, value
-        amplitudes, phases = shaper_phases(spec.name, zeta)
-        self._segments.append(_Segment(spec.name, zeta, amplitudes, phases, phase, time, value))
+        self._segments.append(_segment(spec.name, zeta, phase, time, value))
         self._params = FilterParams(
             self._params.dt_s,
             self._params.max_rate,
@@ -299,11 +327,10 @@ class ShapingFilter:
             self._omega = self._check_frequency(natural_frequency_rad_s)
         dt = self._params.dt_s
         step = self._params.max_rate * dt
-        last = self._end - 1
-        r = float(self._value[last])
+        r = self._value[-1]
         r_next = r + min(max(d - r, -step), step)
         self._steps += 1
-        phase_next = float(self._phase[last]) + self._omega * dt
+        phase_next = self._phase[-1] + self._omega * dt
         time_next = self._steps * dt
         self._append(phase_next, time_next, r_next)
         y_next = self._evaluate(phase_next, time_next)
@@ -314,18 +341,31 @@ class ShapingFilter:
 
     # ------------------------------------------------------------------ internals
     def _evaluate(self, phase: float, time: float) -> float:
-        """y at the latest node: base + sum of each segment's share (module docstring)."""
-        sl = slice(self._start, self._end)
-        values = self._value[sl]
+        """y at the latest node: base + sum of each segment's share (module docstring).
+
+        Plain floats in numpy's order of operations: each target clipped to the segment's
+        span, interpolated as numpy.interp does (:func:`_interp`), and the weighted sum
+        accumulated from 0.0 in impulse order, as numpy.dot sums a few elements.
+        """
+        values = self._value
+        lo, hi = self._start, len(values)
         total = self._base
         phase_mode = self._params.retune == "phase"
-        axis = self._phase[sl] if phase_mode else self._time[sl]
+        axis = self._phase if phase_mode else self._time
         for seg in self._segments:
+            acc = 0.0
             if phase_mode:
-                targets = np.clip(phase - seg.phases_rad, seg.start_phase, seg.end_phase)
+                first, last = seg.start_phase, seg.end_phase
+                for a, theta in zip(seg.amplitudes, seg.phases_rad, strict=True):
+                    x = min(max(phase - theta, first), last)
+                    acc += a * _interp(x, axis, values, lo, hi)
             else:
-                targets = np.clip(time - seg.phases_rad / self._omega, seg.start_time, seg.end_time)
-            total += float(np.dot(seg.amplitudes, np.interp(targets, axis, values)))
+                first, last = seg.start_time, seg.end_time
+                omega = self._omega
+                for a, theta in zip(seg.amplitudes, seg.phases_rad, strict=True):
+                    x = min(max(time - theta / omega, first), last)
+                    acc += a * _interp(x, axis, values, lo, hi)
+            total += acc
             total -= seg.start_value
         return total
 
@@ -347,37 +387,38 @@ class ShapingFilter:
             self._segments.pop(0)
         # Every clipped target lies at or after the horizon (the latest node minus the
         # longest delay); keep the last node before it for the interpolation.
-        longest = max(s.max_phase for s in self._segments)
+        segments = self._segments
+        if len(segments) == 1:  # the usual case, without a generator a step
+            longest = segments[0].phases_rad[-1]
+        else:
+            longest = max(s.max_phase for s in segments)
         if phase_mode:
             horizon = phase - longest
             axis = self._phase
         else:
             horizon = time - longest / reach_omega
             axis = self._time
-        idx = int(np.searchsorted(axis[self._start : self._end], horizon, side="right")) - 1
+        idx = bisect.bisect_right(axis, horizon, self._start, len(axis)) - 1 - self._start
         if idx > 0:
             self._start += idx
 
     def _append(self, phase: float, time: float, value: float) -> None:
-        if self._end == self._capacity:
-            used = self._end - self._start
-            if used > self._capacity // 2:
-                self._capacity *= 2
-            for name in ("_phase", "_time", "_value"):
-                old = getattr(self, name)
-                new = np.empty(self._capacity)
-                new[:used] = old[self._start : self._end]
-                setattr(self, name, new)
-            self._start, self._end = 0, used
-        self._phase[self._end] = phase
-        self._time[self._end] = time
-        self._value[self._end] = value
-        self._end += 1
+        start = self._start
+        if start >= 1024 and 2 * start >= len(self._value):
+            # drop the dead nodes once they are most of the lists (amortized O(1) a step)
+            del self._phase[:start], self._time[:start], self._value[:start]
+            self._start = 0
+        self._phase.append(phase)
+        self._time.append(time)
+        self._value.append(value)
 
     def _check_frequency(self, omega: float) -> float:
-        spec = get_spec(self._params.kind)
-        floor = max(self._params.min_frequency_rad_s, spec.min_frequency_rad_s)
-        return validate_frequency(omega, "natural_frequency_rad_s", minimum=floor)
+        params = self._params
+        if params is not self._floor_params:  # the floor of the kind, looked up once
+            spec = get_spec(params.kind)
+            self._floor = max(params.min_frequency_rad_s, spec.min_frequency_rad_s)
+            self._floor_params = params
+        return validate_frequency(omega, "natural_frequency_rad_s", minimum=self._floor)
 
     @staticmethod
     def _check_demand(value: float, name: str) -> float:
