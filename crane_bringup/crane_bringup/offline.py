@@ -50,12 +50,19 @@ def run_offline(
     record: Path | None,
     namespace: str = "/crane",
     trace: dict[str, list[float]] | None = None,
+    timing: dict[str, float] | None = None,
 ) -> dict[str, Any]:
     """Run the scenario; return metrics and goal outcomes (and write the bag if asked).
 
     ``trace``, if given, receives per step the true state (and the sensor's reading, the
     loop's estimate and weight, the forces) by name: what benchmarks and tests judge a
     controller on, never its own estimate.
+
+    ``timing``, if given, receives the wall time of the stepping loop [s] (``"stepping"``,
+    without the set-up of the cores and the metrics) and its split by stage (``"plant"``:
+    outputs and integration, ``"shaper"``, ``"trajectory"``, ``"drive"``, ``"rest"``: the
+    scenario's actions, messages and bag, the log). Without a bag no message is built: the
+    cores see the same inputs either way.
     """
     from rclpy.serialization import serialize_message
     from rosgraph_msgs.msg import Clock
@@ -109,21 +116,36 @@ def run_offline(
                 full_topic(namespace, topic), CRANE_TOPICS[topic], ns, serialize_message(msg)
             )
 
+    recording = bag is not None
+    perf = time.perf_counter
+    split = dict.fromkeys(("plant", "shaper", "trajectory", "drive"), 0.0)
+    log_t, log_x, log_v, log_y, log_rope = (log[k] for k in ("t", "x", "v", "y", "rope"))
+    log_ax, log_ay, log_ft, log_fg = (log[k] for k in ("ax", "ay", "ft", "fg"))
+    started = perf()
     for k in range(scenario.steps + 1):
+        if timing is not None:
+            t0 = perf()
         out = plant.output()
         # Time as the nodes see it: the plant node's stamp (its time to the nanosecond),
         # back in seconds. k * dt differs from it in the last bit now and then, and the
         # bridge's rate limits and ramps would carry that difference on.
         ns = seconds_to_ns(out.time)
         t = ns / NS_PER_S
-        clock = Clock()
-        clock.clock.sec, clock.clock.nanosec = divmod(ns, 1_000_000_000)
-        write("/clock", clock, ns)
-        state, sway = output_messages(out, clock.clock, "crane")
-        truth = plant.true_output()
-        write("sway_angle", sway, ns)
-        write("trolley_state", state, ns)
-        write("sway_angle_true", true_sway_message(plant.true_sway(), clock.clock, "crane"), ns)
+        # The exact sway (what true_output holds, "+ 0.0" as its zero noise is added there)
+        # without true_output's accelerations, which only the trace needs.
+        true_sway = plant.true_sway()
+        truth = plant.true_output() if trace is not None else None
+        if timing is not None:
+            t1 = perf()
+            split["plant"] += t1 - t0
+        if recording:
+            clock = Clock()
+            clock.clock.sec, clock.clock.nanosec = divmod(ns, 1_000_000_000)
+            write("/clock", clock, ns)
+            state, sway = output_messages(out, clock.clock, "crane")
+            write("sway_angle", sway, ns)
+            write("trolley_state", state, ns)
+            write("sway_angle_true", true_sway_message(true_sway, clock.clock, "crane"), ns)
         # The operator and the dispatcher (what the player node does).
         for action in timeline.due(t):
             if isinstance(action, JoystickAction):
@@ -139,19 +161,25 @@ def run_offline(
                 running_goal = gid
             elif isinstance(action, CancelAction) and running_goal is not None:
                 trajectory.cancel(running_goal)
-        joy = _stamp(
-            JoystickCommand(
-                trolley=demand.trolley,
-                gantry=demand.gantry,
-                hoist=demand.hoist,
-                enable=demand.enable,
-            ),
-            ns,
-        )
-        write("joystick", joy, ns)
+        if recording:
+            joy = _stamp(
+                JoystickCommand(
+                    trolley=demand.trolley,
+                    gantry=demand.gantry,
+                    hoist=demand.hoist,
+                    enable=demand.enable,
+                ),
+                ns,
+            )
+            write("joystick", joy, ns)
+        if timing is not None:
+            t2 = perf()
         # Shaper: the demand arrives before the step, timed by the last answered state.
         shaper.command(Demand(demand.trolley, demand.gantry, demand.hoist, demand.enable), prev_t)
         sref = shaper.step(t, out.rope_length)
+        if timing is not None:
+            t3 = perf()
+            split["shaper"] += t3 - t2
         tref = trajectory.step(
             StepState(
                 t,
@@ -174,23 +202,27 @@ def run_offline(
                 residual_sway=outcome.residual_sway,
             )
         trajectory.outcomes.clear()
+        if timing is not None:
+            t4 = perf()
+            split["trajectory"] += t4 - t3
         for source, ref, name in (
             (Source.SHAPER, sref, "shaper"),
             (Source.TRAJECTORY, tref, "trajectory"),
         ):
-            msg = _stamp(
-                VelocityReference(
-                    trolley_velocity=ref.trolley_velocity,
-                    trolley_acceleration=ref.trolley_acceleration,
-                    gantry_velocity=ref.gantry_velocity,
-                    gantry_acceleration=ref.gantry_acceleration,
-                    rope_rate=ref.rope_rate,
-                    source=name,
-                    active=ref.active,
-                ),
-                ns,
-            )
-            write(f"{name}/velocity_reference", msg, ns)
+            if recording:
+                msg = _stamp(
+                    VelocityReference(
+                        trolley_velocity=ref.trolley_velocity,
+                        trolley_acceleration=ref.trolley_acceleration,
+                        gantry_velocity=ref.gantry_velocity,
+                        gantry_acceleration=ref.gantry_acceleration,
+                        rope_rate=ref.rope_rate,
+                        source=name,
+                        active=ref.active,
+                    ),
+                    ns,
+                )
+                write(f"{name}/velocity_reference", msg, ns)
             bridge.on_reference(
                 source,
                 DriveReference(
@@ -224,32 +256,34 @@ def run_offline(
             )
         )
         cmd = bridge.step(t)
-        estimate = estimate_message(cmd, clock.clock, "crane")
-        if estimate is not None:
-            write("sway_angle_estimate", estimate, ns)
+        if timing is not None:
+            t5 = perf()
+            split["drive"] += t5 - t4
+        if recording:
+            estimate = estimate_message(cmd, clock.clock, "crane")
+            if estimate is not None:
+                write("sway_angle_estimate", estimate, ns)
         if "abort_move" in cmd.events and running_goal is not None:
             trajectory.cancel(running_goal)
-        force = _stamp(
-            DriveForce(
-                trolley=cmd.trolley_force_n,
-                gantry=cmd.gantry_force_n,
-                hoist_rate=cmd.hoist_rate_m_s,
-            ),
-            ns,
-        )
-        write("drive_force", force, ns)
-        for key, value in (
-            ("t", t),
-            ("x", out.trolley_position),
-            ("v", out.trolley_velocity),
-            ("y", out.gantry_position),
-            ("rope", out.rope_length),
-            ("ax", truth.trolley_angle),
-            ("ay", truth.gantry_angle),
-            ("ft", cmd.trolley_force_n),
-            ("fg", cmd.gantry_force_n),
-        ):
-            log[key].append(value)
+        if recording:
+            force = _stamp(
+                DriveForce(
+                    trolley=cmd.trolley_force_n,
+                    gantry=cmd.gantry_force_n,
+                    hoist_rate=cmd.hoist_rate_m_s,
+                ),
+                ns,
+            )
+            write("drive_force", force, ns)
+        log_t.append(t)
+        log_x.append(out.trolley_position)
+        log_v.append(out.trolley_velocity)
+        log_y.append(out.gantry_position)
+        log_rope.append(out.rope_length)
+        log_ax.append(true_sway[0] + 0.0)
+        log_ay.append(true_sway[2] + 0.0)
+        log_ft.append(cmd.trolley_force_n)
+        log_fg.append(cmd.gantry_force_n)
         if trace is not None:
             est = cmd.sway[0]
             for key, value in (
@@ -273,7 +307,15 @@ def run_offline(
                 trace.setdefault(key, []).append(value)
         prev_t = t
         if k < scenario.steps:
+            if timing is not None:
+                t6 = perf()
             plant.advance(cmd.trolley_force_n, cmd.gantry_force_n, cmd.hoist_rate_m_s, dt)
+            if timing is not None:
+                split["plant"] += perf() - t6
+    if timing is not None:
+        timing["stepping"] = perf() - started
+        timing.update(split)
+        timing["rest"] = timing["stepping"] - sum(split.values())
     if bag is not None:
         bag.close()
     arr = {k: np.array(v) for k, v in log.items()}
