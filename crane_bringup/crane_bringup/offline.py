@@ -134,7 +134,6 @@ def run_offline(
         # The exact sway (what true_output holds, "+ 0.0" as its zero noise is added there)
         # without true_output's accelerations, which only the trace needs.
         true_sway = plant.true_sway()
-        truth = plant.true_output() if trace is not None else None
         if timing is not None:
             t1 = perf()
             split["plant"] += t1 - t0
@@ -285,6 +284,8 @@ def run_offline(
         log_ft.append(cmd.trolley_force_n)
         log_fg.append(cmd.gantry_force_n)
         if trace is not None:
+            # the plant's state and inputs are those of the step's start until advance()
+            truth = plant.true_output()
             est = cmd.sway[0]
             for key, value in (
                 ("t", t),
