@@ -151,3 +151,19 @@ def test_cancel_during_a_move_stops_it_short_of_the_target_and_ends_it_cancelled
 def test_an_invalid_stage_config_is_refused(kw):
     with pytest.raises(ValueError):
         TrajectoryConfig(**kw)
+
+
+def test_progress_is_the_fraction_of_the_plan_elapsed():
+    stage, plant = TrajectoryStage(config()), IdealPlant()
+    stage.request("a", Goal(trolley_position=10.0))
+    progress = []
+    for _ in range(round(60.0 / DT)):
+        plant.follow(stage.step(plant.state()))
+        progress.append(stage.progress)
+        if not stage.busy:
+            break
+    moving = progress[: progress.index(1.0)]
+    assert all(0.0 <= p < 1.0 for p in moving)
+    assert all(b >= a for a, b in zip(progress, progress[1:], strict=False))
+    # time-proportional: half the plan's duration gone is half the progress
+    assert moving[len(moving) // 2] == pytest.approx(0.5, abs=0.01)
