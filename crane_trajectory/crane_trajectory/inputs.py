@@ -9,11 +9,12 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from crane_common.crane import CraneDescription
+from crane_common.crane import DEFAULT_CRANE
+from crane_common.validation import check_range
 from crane_trajectory.laws import LAWS
 
 # the default crane: one description for every stage
-_CRANE = CraneDescription()
+_CRANE = DEFAULT_CRANE
 
 ROBUST = ("none", "zv", "zvd")
 _INF = math.inf
@@ -23,16 +24,11 @@ _INF = math.inf
 
 
 def _finite(owner: str, name: str, value: Any) -> None:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ValueError(f"{owner}.{name}={value!r} must be a finite number")
+    check_range(f"{owner}.{name}", value)
 
 
 def _positive(owner: str, name: str, value: Any, allow_inf: bool = False) -> None:
-    if isinstance(value, bool) or not isinstance(value, int | float) or math.isnan(value):
-        raise ValueError(f"{owner}.{name}={value!r} must be a number > 0")
-    if value <= 0.0 or (value == _INF and not allow_inf):
-        rng = "(0, inf]" if allow_inf else "(0, inf)"
-        raise ValueError(f"{owner}.{name}={value!r} is outside the allowed range {rng}")
+    check_range(f"{owner}.{name}", value, 0.0, low_open=True, allow_inf=allow_inf)
 
 
 @dataclass(frozen=True)
@@ -166,7 +162,9 @@ class MoveInput:
     crane: CraneMasses = field(default_factory=CraneMasses)
     trolley_limits: AxisLimits = field(default_factory=AxisLimits)
     gantry_limits: AxisLimits = field(
-        default_factory=lambda: AxisLimits(max_velocity=0.75, max_force=200_000.0)
+        default_factory=lambda: AxisLimits(
+            max_velocity=_CRANE.gantry_max_speed, max_force=_CRANE.gantry_max_force
+        )
     )
     hoist_limits: HoistLimits = field(default_factory=HoistLimits)
     law: str = "jerk_limited"

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from crane_common.crane import CraneDescription
+from crane_common.reference import Reference
 from crane_trajectory.inputs import AxisState, MoveInput
 from crane_trajectory.online import OnlineTrajectory
 from crane_trajectory.plain import Trapezoid
@@ -69,16 +70,6 @@ class StepState:
     rope_rate: float
     trolley_angle: float = 0.0
     gantry_angle: float = 0.0
-
-
-@dataclass(frozen=True)
-class Reference:
-    trolley_velocity: float = 0.0
-    trolley_acceleration: float = 0.0
-    gantry_velocity: float = 0.0
-    gantry_acceleration: float = 0.0
-    rope_rate: float = 0.0
-    active: bool = False
 
 
 @dataclass(frozen=True)
@@ -196,9 +187,9 @@ class TrajectoryStage:
                 self._plain = None
                 self._arrived_at = s.t
         if self._goal_id is None:
-            return Reference()
+            return Reference(s.t, active=False)
         local = s.t - self._t0
-        ref = self._reference(local)
+        ref = self._reference(s.t, local)
         end = self._end_time()
         self.progress = min(1.0, local / end) if end > 0 else 1.0
         if local >= end - 1e-9 and self._arrived_at is None:
@@ -207,7 +198,7 @@ class TrajectoryStage:
             self._residual = max(self._residual, abs(s.trolley_angle), abs(s.gantry_angle))
             if s.t - self._arrived_at >= self.config.settle_time_s - 1e-9:
                 self._finish(s)
-            return Reference()
+            return Reference(s.t, active=False)
         return ref
 
     def _start(self, s: StepState, goal_id: Any, goal: Goal) -> None:
@@ -275,13 +266,15 @@ class TrajectoryStage:
             return self._online.end_time
         return self._plain.duration if self._plain is not None else 0.0
 
-    def _reference(self, local: float) -> Reference:
+    def _reference(self, now_s: float, local: float) -> Reference:
+        """The reference of the step at ``now_s`` [s], ``local`` [s] into the move."""
         dt = self.config.control_period_s
         if self._online is not None:
             now, nxt = self._online.sample_at(local), self._online.sample_at(local + dt)
             # Velocity now, acceleration as the mean over the coming period (the drive holds
             # it for one period), as the shaper does.
             return Reference(
+                now_s,
                 trolley_velocity=now.trolley.velocity,
                 trolley_acceleration=(nxt.trolley.velocity - now.trolley.velocity) / dt,
                 gantry_velocity=now.gantry.velocity,
@@ -297,8 +290,8 @@ class TrajectoryStage:
                 return v0, (v1 - v0) / dt
 
             (tv, ta), (gv, ga) = va("trolley"), va("gantry")
-            return Reference(tv, ta, gv, ga, p.velocity("rope", local), active=True)
-        return Reference()
+            return Reference(now_s, tv, ta, gv, ga, p.velocity("rope", local), active=True)
+        return Reference(now_s, active=False)
 
     def _finish(self, s: StepState) -> None:
         goal = self._goal

@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from crane_common.shapers import shaper_phases, sway_frequency
 from crane_trajectory import exact
 from crane_trajectory.bounds import sway_free_bound
 from crane_trajectory.inputs import AxisLimits, AxisState, MoveInput
@@ -68,12 +69,14 @@ class SpeedChange:
 
 
 def _taps(kind: str, rope: float, gravity: float) -> tuple[tuple[float, float], ...]:
+    """``(amplitude, time [s])`` of the robust option's impulses: the shared table's undamped
+    ``kind`` (:func:`crane_common.shapers.shaper_phases`) at the speed-controlled pendulum's
+    frequency :math:`\\sqrt{g/L}` (a ZV's second impulse at the half period)."""
     if kind == "none":
         return ((1.0, 0.0),)
-    half = math.pi * math.sqrt(rope / gravity)  # half period, speed-controlled pendulum
-    if kind == "zv":
-        return ((0.5, 0.0), (0.5, half))
-    return ((0.25, 0.0), (0.5, half), (0.25, 2.0 * half))
+    amplitudes, phases = shaper_phases(kind)
+    scale = math.sqrt(rope / gravity)  # 1 / omega [s]
+    return tuple((float(a), float(p * scale)) for a, p in zip(amplitudes, phases, strict=True))
 
 
 # ----------------------------------------------------------------------------- samples
@@ -309,7 +312,9 @@ class Trajectory:
                         "dv": ch.v_after - ch.v_before,
                         "duration": ch.duration,
                         "impulse_bound": _impulse_time(dv, big_m, lim),
-                        "sway_free_bound": _sway_free_time(dv, big_m, ax.m1, rope, g, lim),
+                        "sway_free_bound": _sway_free_time(
+                            dv, ax.m1, cr.payload_mass, rope, g, lim
+                        ),
                         "peak_angle": ch.design.peak,
                         "hold": ch.design.hold,
                     }
@@ -326,13 +331,13 @@ class Trajectory:
 
                 def swayfree(
                     dv: np.ndarray,
-                    big_m: float = big_m,
                     m1: float = ax.m1,
                     rope: float = rope,
                     lim: AxisLimits = lim,
                 ) -> np.ndarray:
+                    payload = cr.payload_mass
                     return np.array(
-                        [_sway_free_time(float(v), big_m, m1, rope, g, lim) for v in dv]
+                        [_sway_free_time(float(v), m1, payload, rope, g, lim) for v in dv]
                     )
 
                 entry["rigid_bound"] = choose_cruise(
@@ -353,13 +358,15 @@ def _impulse_time(dv: float, big_m: float, lim: AxisLimits) -> float:
 
 
 def _sway_free_time(
-    dv: float, big_m: float, m1: float, rope: float, g: float, lim: AxisLimits
+    dv: float, m1: float, payload: float, rope: float, g: float, lim: AxisLimits
 ) -> float:
     if dv == 0.0:
         return 0.0
-    t = sway_free_bound(big_m * dv / lim.max_force, math.sqrt(big_m * g / (m1 * rope)))
+    big_m = m1 + payload
+    omega_force = sway_frequency(rope, g, axis_mass_kg=m1, payload_mass_kg=payload)
+    t = sway_free_bound(big_m * dv / lim.max_force, omega_force)
     if math.isfinite(lim.max_acceleration):
-        t = max(t, sway_free_bound(dv / lim.max_acceleration, math.sqrt(g / rope)))
+        t = max(t, sway_free_bound(dv / lim.max_acceleration, sway_frequency(rope, g)))
     return t
 
 

@@ -195,17 +195,8 @@ class TrajectoryNode(Node):
                 gantry_angle=sw.gantry_angle if sw else 0.0,
             )
             ref = self.stage.step(s)
-            msg = VelocityReference(
-                trolley_velocity=ref.trolley_velocity,
-                trolley_acceleration=ref.trolley_acceleration,
-                gantry_velocity=ref.gantry_velocity,
-                gantry_acceleration=ref.gantry_acceleration,
-                rope_rate=ref.rope_rate,
-                source="trajectory",
-                active=ref.active,
-            )
-            msg.header.stamp = st.header.stamp
-            msg.header.frame_id = st.header.frame_id
+            # the step's own stamp, copied from the state it answers
+            msg = ref.to_msg("trajectory", st.header.stamp, st.header.frame_id)
             self._pub.publish(msg)
             self._answers.store(step.stamp_ns, (self._pub, msg))
             self._steps += 1
