@@ -231,7 +231,7 @@ def run_offline(
                     ref.gantry_velocity,
                     ref.gantry_acceleration,
                     ref.rope_rate,
-                    enabled=ref.active,
+                    active=ref.active,
                 ),
             )
         bridge.on_state(

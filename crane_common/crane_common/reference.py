@@ -9,7 +9,7 @@ are the node edge, the only place the message type is touched.
 from __future__ import annotations
 
 import math
-from dataclasses import InitVar, dataclass
+from dataclasses import dataclass
 from typing import Any
 
 from crane_common.stamps import NS_PER_S, stamp_ns
@@ -34,19 +34,13 @@ class Reference:
         out, a move runs); False when it says it does not. None: the sender does not say,
         and the arbiter judges by the motion alone (references made by hand, in tests).
 
-    Notes
-    -----
-    ``enabled`` is the drive's former name of ``active``, still taken by the constructor
-    (``Reference(t, ..., enabled=True)``) and read as an alias until its last user has moved
-    over; ``active`` wins when both are given.
-
     Examples
     --------
     >>> ref = Reference(12.5, trolley_velocity=1.0, active=True)
     >>> ref.moving(1e-3, 1e-3), ref.at_rest(1e-3)
     (True, False)
-    >>> Reference(0.0, enabled=False).active
-    False
+    >>> Reference(0.0).active is None  # the sender does not say
+    True
     """
 
     stamp_s: float
@@ -56,13 +50,6 @@ class Reference:
     gantry_acceleration: float = 0.0
     rope_rate: float = 0.0
     active: bool | None = None
-    enabled: InitVar[bool | None] = None
-
-    def __post_init__(self, enabled: bool | None) -> None:
-        # active wins when both are given: dataclasses.replace(ref, active=...) passes the
-        # old value on as enabled
-        if self.active is None and enabled is not None:
-            object.__setattr__(self, "active", enabled)
 
     def values(self) -> tuple[float, ...]:
         """Stamp and numeric fields (for the finiteness check)."""
@@ -129,10 +116,3 @@ class Reference:
             msg.header.stamp = stamp
         msg.header.frame_id = frame_id
         return msg
-
-
-# The drive's former name, read as well as written until its last user has moved over.
-# (It must be readable: dataclasses.replace passes every InitVar on from the instance.)
-Reference.enabled = property(  # type: ignore[assignment]
-    lambda self: self.active, doc="Former name of :attr:`active` (read only)."
-)

@@ -27,10 +27,7 @@ def test_unsaid_active_goes_out_as_false():
     assert Reference(0.0).to_msg("trajectory").active is False
 
 
-def test_former_name_enabled_is_taken_and_read_but_active_wins():
-    assert Reference(1.0, enabled=False).active is False
-    assert Reference(1.0, active=True).enabled is True
-    assert Reference(1.0).enabled is None
+def test_replace_keeps_active_and_changes_it_when_asked():
     ref = Reference(1.0, active=True)
     assert dataclasses.replace(ref, stamp_s=2.0).active is True
     assert dataclasses.replace(ref, active=False).active is False

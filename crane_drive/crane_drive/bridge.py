@@ -508,7 +508,7 @@ class DriveBridge:
         if decision.source is Source.TRAJECTORY and decision.status is DriveStatus.MOVE:
             self._positioning = True
         elif decision.source is Source.SHAPER and decision.reference is not None:
-            if decision.reference.enabled:
+            if decision.reference.active:
                 self._positioning = False
 
         forces: dict[str, float] = {}
