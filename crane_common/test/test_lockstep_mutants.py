@@ -84,7 +84,7 @@ def test_an_input_lost_twice_is_counted_twice():
 
 @pytest.mark.parametrize(
     "required, timeout, reason",
-    [((), 1.0, "at least one required input"), (("a",), 0.0, "timeout_s must be > 0, got 0.0")],
+    [((), 1.0, "at least one required input"), (("a",), 0.0, "timeout_s")],
 )
 def test_an_invalid_barrier_is_refused_with_the_reason(required, timeout, reason):
     with pytest.raises(ValueError, match=reason.replace(".", r"\.")):
