@@ -5,13 +5,18 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
 from crane_trajectory import exact
 from crane_trajectory.inputs import AxisLimits, AxisState, MoveInput
-from crane_trajectory.laws import Channel, acceleration_channel, force_channel
+from crane_trajectory.laws import (
+    Channel,
+    JerkLimitedShape,
+    acceleration_channel,
+    force_channel,
+)
 from crane_trajectory.profiles import HoistProfile, choose_cruise, stretch_cruise
 from crane_trajectory.speed_change import SpeedChangeDesign, SpeedChangeDesigner
 from crane_trajectory.trajectory import (
@@ -125,7 +130,7 @@ class _Axis:
             # Hoisting adds 3 m1 dl phi_dd + (2 m1 - m2) ddl phi_d - m2 dddl phi to the force
             # rate (linearized): bound it on the full-peak shape and start with that margin.
             self._hoist_primed = True
-            sh = self.designer.full
+            sh = cast(JerkLimitedShape, self.designer.full)
             j = peak * sh.jerk
             extra = (
                 3.0 * self.m1 * self.rope_rate_hi * j * sh.t11

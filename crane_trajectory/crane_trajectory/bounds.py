@@ -56,6 +56,7 @@ def sway_free_bound(t_imp: float, omega: float) -> float:
     for k in range(1, n + 1):
         t = t_imp + (hi_end - t_imp) * k / n
         if g(t) >= 0.0:
-            return brentq(g, prev, t, xtol=1e-12)
+            root: float = brentq(g, prev, t, xtol=1e-12)
+            return root
         prev = t
     return hi_end

@@ -4,11 +4,11 @@ the rate-active rise sampled in t11, made for several designers at once."""
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
-from crane_trajectory.laws import _T11_OPT_FRACTION, jerk_h, jerk_t12
+from crane_trajectory.laws import _T11_OPT_FRACTION, JerkLimitedShape, jerk_h, jerk_t12
 
 if TYPE_CHECKING:
     from crane_trajectory.speed_change import SpeedChangeDesigner
@@ -32,7 +32,7 @@ def short_curves(designers: list[SpeedChangeDesigner]) -> None:
 
 def _curves(designers: list[SpeedChangeDesigner]) -> None:
     lo_f = [_T11_OPT_FRACTION * math.sqrt(d.lam_shape) for d in designers]
-    t_full_f = [d.full.t11 for d in designers]
+    t_full_f = [cast(JerkLimitedShape, d.full).t11 for d in designers]
     col = np.array(
         [
             lo_f,
@@ -76,7 +76,7 @@ def _curves(designers: list[SpeedChangeDesigner]) -> None:
         keep[0] = True
         np.greater(curve[0, 1:], curve[0, :-1], out=keep[1:])
         curve = curve[:, keep]
-        d._curve_lists = tuple(curve.tolist())  # type: ignore[assignment]
+        d._curve_lists = tuple(curve.tolist())
         d._curve = (curve[0], curve[1])
 
 

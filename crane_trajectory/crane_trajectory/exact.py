@@ -54,7 +54,7 @@ from __future__ import annotations
 
 import bisect
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar, cast
 
 import numpy as np
 
@@ -66,20 +66,23 @@ __all__ = [
     "suspension_accelerations",
 ]
 
+# arrays (xp=numpy) or plain floats (xp=math)
+_A = TypeVar("_A", np.ndarray, float)
+
 
 def suspension_accelerations(
-    alpha: np.ndarray,
-    alpha_d: np.ndarray,
-    alpha_dd: np.ndarray,
-    beta: np.ndarray,
-    beta_d: np.ndarray,
-    beta_dd: np.ndarray,
-    rope: np.ndarray,
-    rope_rate: np.ndarray,
+    alpha: _A,
+    alpha_d: _A,
+    alpha_dd: _A,
+    beta: _A,
+    beta_d: _A,
+    beta_dd: _A,
+    rope: _A,
+    rope_rate: _A,
     gravity: float,
     xp: Any = np,
     trig: tuple[Any, Any, Any, Any] | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[_A, _A]:
     """Suspension-point accelerations ``(x_acc, y_acc)`` [m/s^2] that realize the angles.
 
     Parameters
@@ -106,23 +109,23 @@ def suspension_accelerations(
 
 
 def drive_forces(
-    alpha: np.ndarray,
-    alpha_d: np.ndarray,
-    alpha_dd: np.ndarray,
-    beta: np.ndarray,
-    beta_d: np.ndarray,
-    beta_dd: np.ndarray,
-    rope: np.ndarray,
-    rope_rate: np.ndarray,
-    rope_accel: np.ndarray,
-    x_acc: np.ndarray,
-    y_acc: np.ndarray,
+    alpha: _A,
+    alpha_d: _A,
+    alpha_dd: _A,
+    beta: _A,
+    beta_d: _A,
+    beta_dd: _A,
+    rope: _A,
+    rope_rate: _A,
+    rope_accel: _A,
+    x_acc: _A,
+    y_acc: _A,
     trolley_mass: float,
     gantry_mass: float,
     payload_mass: float,
     xp: Any = np,
     trig: tuple[Any, Any, Any, Any] | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[_A, _A]:
     """Drive forces ``(F_x, F_y)`` [N] of the nominal plant for the planned motion.
 
     :math:`F_x = (M+m)\\ddot x + m(\\ell c_\\beta s_\\alpha)''`,
@@ -202,19 +205,22 @@ def cubic_nodes(taylor: Any, half: np.ndarray, n: int) -> np.ndarray:
     rows = np.zeros((k, 5, npieces))
     rows[:, :4] = taylor
     coef = rows[:, _SHIFT] * half**_HALF_POWERS  # (cubics, 3, 4, pieces)
-    return np.matmul(coef.transpose(0, 1, 3, 2), basis(n).cubic_block)
+    out: np.ndarray = np.matmul(coef.transpose(0, 1, 3, 2), basis(n).cubic_block)
+    return out
 
 
 def node_times(breaks: np.ndarray, n: int) -> np.ndarray:
     """Node times, shape ``(pieces, n)``, for pieces between consecutive ``breaks``."""
     mid = 0.5 * (breaks[1:] + breaks[:-1])
     half = 0.5 * (breaks[1:] - breaks[:-1])
-    return mid[:, None] + half[:, None] * basis(n).nodes[None, :]
+    out: np.ndarray = mid[:, None] + half[:, None] * basis(n).nodes[None, :]
+    return out
 
 
 def fit_pieces(values: np.ndarray, n: int) -> np.ndarray:
     """Monomial coefficients in s (``(pieces, n)``) interpolating ``values`` at the nodes."""
-    return values @ basis(n).inv_vander_t
+    out: np.ndarray = values @ basis(n).inv_vander_t
+    return out
 
 
 def integrate_pieces(
@@ -434,7 +440,7 @@ class PiecewiseMotion:
         half = float(self._half[i])
         s = (t - float(self._mid[i])) / half
         row = self._c0[i].tolist()
-        out = row[-1]
+        out: float = row[-1]
         for c in reversed(row[:-1]):
             out = out * s + c
         return out
@@ -444,7 +450,10 @@ class PiecewiseMotion:
         if self._rows is None:
             self.evaluate(np.zeros(1))
             self._blist = self.breaks.tolist()
-            self._rows = [[c.tolist() for c in cs] for cs in zip(*self._coefs, strict=True)]
+            self._rows = [
+                [c.tolist() for c in cs]
+                for cs in zip(*cast("tuple[np.ndarray, ...]", self._coefs), strict=True)
+            ]
         b = self._blist
         t = min(max(t, b[0]), b[-1])
         i = min(max(bisect.bisect_right(b, t) - 1, 0), len(b) - 2)

@@ -229,7 +229,7 @@ class MoveInput:
             desc.rope_min,
             desc.rope_max,
         )
-        base = {
+        base: dict[str, Any] = {
             "crane": crane,
             "trolley_limits": trolley,
             "gantry_limits": gantry,

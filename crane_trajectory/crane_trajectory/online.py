@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
-from typing import Any
+from typing import Any, cast
 
 from crane_trajectory.inputs import (
     AxisState,
@@ -127,7 +127,7 @@ class OnlineTrajectory:
         )
         calc = self.planner.calculate(inp)
         if not calc.result.is_error:
-            self._segments.append((tj, calc.trajectory))
+            self._segments.append((tj, cast(Trajectory, calc.trajectory)))
             self.input = inp
         return calc
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import bisect
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -29,6 +29,9 @@ from crane_trajectory.trajectory import (
     SpeedChange,
     Trajectory,
 )
+
+if TYPE_CHECKING:
+    from crane_trajectory.speed_change import SpeedChangeDesigner
 
 __all__ = ["Planner"]
 
@@ -131,7 +134,7 @@ class Planner:
             return Calculation(Result.Finished, self._calculate(inp))
         except _Infeasible as exc:
             return Calculation(exc.result, None, exc.reason)
-        except Exception as exc:  # noqa: BLE001 - reported, by contract never raised
+        except Exception as exc:  # reported, by contract never raised
             return Calculation(Result.ErrorNumerical, None, f"{type(exc).__name__}: {exc}")
 
     # -- checks ------------------------------------------------------------------------
@@ -479,7 +482,9 @@ class Planner:
         self._last = vals
         return {n: out[n] for n in axes}
 
-    def _forces(self, axes: dict[str, _Axis], vals: dict[str, Any], inp: MoveInput) -> dict:
+    def _forces(
+        self, axes: dict[str, _Axis], vals: dict[str, Any], inp: MoveInput
+    ) -> dict[str, Any]:
         """Exact drive forces at the nodes of the last sweep, per moving axis."""
         cr = inp.crane
         m = cr.payload_mass
@@ -601,7 +606,9 @@ class Planner:
                     # inflating lambda by d moves the touch points by about
                     # F_peak d / lambda: scale by this change's own peak force
                     own = max(over, 1e-6)
-                    mg.lam_extra += ax.designer.lam_shape * (3.0 * worst / own + 1e-6)
+                    mg.lam_extra += cast("SpeedChangeDesigner", ax.designer).lam_shape * (
+                        3.0 * worst / own + 1e-6
+                    )
                 if hold and hold_over / lim.max_force > 1 + 1e-9:
                     ok = False
                     mg.force_scale *= (1 - 1e-7) / over
@@ -612,14 +619,16 @@ class Planner:
                         # overshoot the correction: part of the rate does not scale with it
                         mg.rate_scale /= 1.0 + 1.5 * (rate - 1.0) + 1e-4
                 if check_acc:
-                    a_abs = acc_ext[name][0]
-                    acc_r = max(a_abs[i0:i1]) / lim.max_acceleration
+                    acc_abs = acc_ext[name][0]
+                    acc_r = max(acc_abs[i0:i1]) / lim.max_acceleration
                     if acc_r > 1 + 1e-9:
                         ok = False
-                        if hold and max(a_abs[h0:h1]) / lim.max_acceleration > 1 + 1e-9:
+                        if hold and max(acc_abs[h0:h1]) / lim.max_acceleration > 1 + 1e-9:
                             mg.accel_scale *= (1 - 1e-7) / acc_r
                         else:
-                            mg.lam_extra += ax.designer.lam_shape * (3.0 * (acc_r - 1) + 1e-6)
+                            mg.lam_extra += cast("SpeedChangeDesigner", ax.designer).lam_shape * (
+                                3.0 * (acc_r - 1) + 1e-6
+                            )
                 if check_jerk:
                     jr = max(acc_ext[name][1][i0:i1]) / lim.max_jerk
                     if jr > 1 + 1e-7:

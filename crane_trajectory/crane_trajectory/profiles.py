@@ -23,7 +23,7 @@ import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, overload
 
 import numpy as np
 from scipy.optimize import brentq
@@ -36,6 +36,10 @@ ScalarDurationFn = Callable[[float], float]
 _GRID = 129
 
 
+@overload
+def _displacement(v0: float, vel: np.ndarray, dur: DurationFn) -> tuple[np.ndarray, np.ndarray]: ...
+@overload
+def _displacement(v0: float, vel: float, dur: ScalarDurationFn) -> tuple[float, float]: ...
 def _displacement(v0: float, vel: Any, dur: Any) -> tuple[Any, Any]:
     """Distance [m] and time [s] of the two speed changes v0 -> vel -> 0, for an array of
     speeds with a :data:`DurationFn` or for one speed with a :data:`ScalarDurationFn` (the
@@ -58,7 +62,7 @@ def _speed_grid(v0: float, vmax: float) -> np.ndarray:
     cached because a re-plan or the other axis often asks for the same grid)."""
     # uniform, plus geometric near zero for very short moves (V ~ D / T_min)
     small = np.geomspace(1e-9 * vmax, vmax / (_GRID // 2), 24)
-    grid = np.linspace(-vmax, vmax, _GRID)
+    grid: np.ndarray = np.linspace(-vmax, vmax, _GRID)
     extra = [v for v in (v0,) if abs(v) <= vmax and v != 0.0]
     grid = np.unique(np.concatenate([grid, small, -small, extra]))
     grid = grid[grid != 0.0]

@@ -28,11 +28,13 @@ class Result(enum.Enum):
         return self.value < 0
 
 
-class Calculation(tuple):
+class Calculation(tuple[Result, "Trajectory | None"]):
     """``(result, trajectory)`` pair with the ``reason`` of an error attached.
 
     Unpacks like Ruckig's return: ``result, traj = planner.calculate(inp)``.
     """
+
+    _reason: str
 
     def __new__(
         cls, result: Result, trajectory: Trajectory | None, reason: str = ""

@@ -6,6 +6,7 @@ from __future__ import annotations
 import bisect
 import math
 from dataclasses import dataclass
+from typing import TypeAlias, cast
 
 import numpy as np
 
@@ -23,6 +24,9 @@ from crane_trajectory.laws import (
     design_jerk_limited,
 )
 from crane_trajectory.roots import increasing_root, interp_one
+
+# (starts, jerk, r, r', r'') of a unit profile's constant-jerk pieces
+_Pieces: TypeAlias = "tuple[list[float], list[float], list[float], list[float], list[float]]"
 
 
 @dataclass(frozen=True)
@@ -65,7 +69,8 @@ class SpeedChangeDesign:
 
     @property
     def duration(self) -> float:
-        return self._duration  # type: ignore[attr-defined]
+        out: float = self._duration  # type: ignore[attr-defined]
+        return out
 
     @property
     def cubic_pieces(
@@ -73,7 +78,8 @@ class SpeedChangeDesign:
     ) -> tuple[list[float], list[float], list[float], list[float], list[float]] | None:
         """The unit profile as constant-jerk pieces ``(starts, jerk, r, r', r'')`` (local
         start times and the values there; plain lists), or ``None`` for the harmonic law."""
-        return self._table  # type: ignore[attr-defined]
+        table: _Pieces | None = self._table  # type: ignore[attr-defined]
+        return table
 
     def breaks(self) -> np.ndarray:
         """Piece boundaries of the unit profile in local time, 0 .. duration."""
@@ -81,7 +87,7 @@ class SpeedChangeDesign:
 
     def break_list(self) -> list[float]:
         """:meth:`breaks` as a plain list (cached)."""
-        out = self._breaks  # type: ignore[attr-defined]
+        out: list[float] | None = self._breaks  # type: ignore[attr-defined]
         if out is None:
             if isinstance(self.shape, JerkLimitedShape):
                 local = [0.0]
@@ -264,7 +270,9 @@ class SpeedChangeDesigner:
             if dvs[1] * (1.0 + 1e-9) < dv < self.dv_full * (1.0 - 1e-9):
                 lam = self.lam_shape
                 gap = _short_gap(dv, lam, g, pk, self._terms)
-                t11 = increasing_root(gap, t11s[1], self.full.t11, interp_one(dv, dvs, t11s))
+                t11 = increasing_root(
+                    gap, t11s[1], cast(JerkLimitedShape, self.full).t11, interp_one(dv, dvs, t11s)
+                )
                 shape = _shape_for(t11, lam)
                 return SpeedChangeDesign(shape, dv / (g * shape.duration), 0.0)
         shape, peak = _short_jerk(dv, self.lam_shape, g, pk, self.channels)

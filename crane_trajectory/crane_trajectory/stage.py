@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 from crane_common.crane import CraneDescription
 from crane_common.reference import Reference
@@ -30,6 +30,9 @@ from crane_trajectory.online import OnlineTrajectory
 from crane_trajectory.plain import Trapezoid
 from crane_trajectory.planner import Planner
 from crane_trajectory.result import Result
+
+if TYPE_CHECKING:
+    from crane_trajectory.trajectory import Trajectory
 
 
 @dataclass(frozen=True)
@@ -227,7 +230,7 @@ class TrajectoryStage:
                 )
                 return
             self._online = OnlineTrajectory(
-                self.planner, calc.trajectory, self.config.control_period_s
+                self.planner, cast("Trajectory", calc.trajectory), self.config.control_period_s
             )
         self._goal_id, self._goal, self._t0 = goal_id, goal, s.t
         self._arrived_at, self._residual, self._stopping = None, 0.0, False
@@ -304,7 +307,7 @@ class TrajectoryStage:
             target = getattr(goal, name)
             if not math.isnan(target):
                 errors.append((name, abs(actual - target)))
-        duration = self._arrived_at - self._t0
+        duration = cast(float, self._arrived_at) - self._t0
         worst = max((e for _, e in errors), default=0.0)
         if self._stopping:
             outcome = Outcome(

@@ -41,11 +41,13 @@ class SpeedChange:
 
     @property
     def duration(self) -> float:
-        return self._duration  # type: ignore[attr-defined]
+        out: float = self._duration  # type: ignore[attr-defined]
+        return out
 
     @property
     def end(self) -> float:
-        return self._end  # type: ignore[attr-defined]
+        out: float = self._end  # type: ignore[attr-defined]
+        return out
 
     def phi(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Lag angle [rad] and its first three derivatives at times ``t``."""
