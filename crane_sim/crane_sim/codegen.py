@@ -27,7 +27,7 @@ import math
 import sys
 import textwrap
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, cast
 
 import numpy as np
 
@@ -55,7 +55,7 @@ _NUMBER = (int, float, bool)
 _TREES: dict[str, ast.Module] = {}
 
 
-def _function_def(fn: Callable) -> ast.FunctionDef:
+def _function_def(fn: Callable[..., Any]) -> ast.FunctionDef:
     """A fresh syntax tree of the module-level function ``fn``.
 
     Parsed from the text its module was imported from (``SOURCE``, kept at import), not
@@ -202,7 +202,8 @@ def _inline(body: list[ast.stmt], inline: Mapping[str, ast.FunctionDef]) -> list
         ret = stmts.pop()
         assert isinstance(ret, ast.Return) and ret.value is not None
         out.extend(_inline(stmts, inline))
-        out.append(ast.Assign(targets=stmt.targets, value=ret.value, lineno=0))  # type: ignore[union-attr]
+        targets = cast(ast.Assign, stmt).targets  # call is set only for an Assign
+        out.append(ast.Assign(targets=targets, value=ret.value, lineno=0))
     return out
 
 
@@ -343,22 +344,22 @@ def _rk4_source(
     return lines
 
 
-_CACHE: dict[tuple, tuple[Callable, tuple[str, ...], str]] = {}
+_CACHE: dict[tuple[Any, ...], tuple[Callable[..., Any], tuple[str, ...], str]] = {}
 _counter = itertools.count()
 
 
 def make_step(
-    rhs: Callable,
+    rhs: Callable[..., Any],
     *,
     pos: Sequence[str],
     vel: Sequence[str],
     flags: Mapping[str, Any],
     values: Mapping[str, Any],
     namespace: Mapping[str, Any],
-    inline: Mapping[str, Callable] | None = None,
+    inline: Mapping[str, Callable[..., Any]] | None = None,
     loose: bool = False,
     still: Sequence[tuple[str, str]] = (),
-) -> tuple[Callable, Callable]:
+) -> tuple[Callable[..., Any], Callable[..., Any]]:
     """One RK4 step of ``rhs``, specialized and compiled (the code cached per specialization).
 
     Parameters
@@ -411,11 +412,12 @@ def make_step(
         spec = _prepare(rhs, pos, vel, folded, inline or {}, loose, {p for p, _ in still}, ())
         _CACHE[key] = _compile_step(spec, namespace)
     factory, params, _src = _CACHE[key]
-    return factory(*(values[p] for p in params))
+    step_f: tuple[Callable[..., Any], Callable[..., Any]] = factory(*(values[p] for p in params))
+    return step_f
 
 
 def make_loop(
-    rhs: Callable,
+    rhs: Callable[..., Any],
     *,
     pos: Sequence[str],
     vel: Sequence[str],
@@ -427,8 +429,8 @@ def make_loop(
     per_call: Sequence[str],
     gusts: Sequence[str] = (),
     namespace: Mapping[str, Any] = MATH,
-    inline: Mapping[str, Callable] | None = None,
-) -> Callable:
+    inline: Mapping[str, Callable[..., Any]] | None = None,
+) -> Callable[..., Any]:
     """The scalar plant's loop of RK4 steps of ``rhs``, with the step written inline.
 
     Exactly the definition's operations (``exact`` mode). Returns ``bind(*per_call)``,
@@ -458,7 +460,8 @@ def make_loop(
         spec = _prepare(rhs, pos, vel, flags, inline or {}, False, set(), tuple(gusts))
         _CACHE[key] = _compile_loop(spec, state, record, guard, per_call, gusts, namespace)
     factory, params, _src = _CACHE[key]
-    return factory(*(plant[p] for p in params))
+    bind: Callable[..., Any] = factory(*(plant[p] for p in params))
+    return bind
 
 
 class _Spec(NamedTuple):
@@ -473,11 +476,11 @@ class _Spec(NamedTuple):
 
 
 def _prepare(
-    rhs: Callable,
+    rhs: Callable[..., Any],
     pos: Sequence[str],
     vel: Sequence[str],
     folded: Mapping[str, Any],
-    inline: Mapping[str, Callable],
+    inline: Mapping[str, Callable[..., Any]],
     loose: bool,
     held_pos: set[str],
     extra: tuple[str, ...],
@@ -512,7 +515,7 @@ def _prepare(
         body=body,
         decorator_list=[],
         returns=None,
-        type_params=[],
+        type_params=[],  # type: ignore[call-arg]  # a 3.12 field; 3.11 keeps it as an attribute
         lineno=0,
     )
     return _Spec(
@@ -527,16 +530,17 @@ def _prepare(
     )
 
 
-def _exec(src: str, name: str, namespace: Mapping[str, Any]) -> Callable:
+def _exec(src: str, name: str, namespace: Mapping[str, Any]) -> Callable[..., Any]:
     env = dict(namespace)
     filename = f"<crane_sim.codegen {name} #{next(_counter)}>"
-    exec(compile(src, filename, "exec"), env)  # noqa: S102 - source generated here
-    return env["factory"]
+    exec(compile(src, filename, "exec"), env)  # the source is generated here
+    factory: Callable[..., Any] = env["factory"]
+    return factory
 
 
 def _compile_step(
     spec: _Spec, namespace: Mapping[str, Any]
-) -> tuple[Callable, tuple[str, ...], str]:
+) -> tuple[Callable[..., Any], tuple[str, ...], str]:
     lines = _rk4_source(spec.pos, spec.vel, spec.args, ())
     params = tuple(dict.fromkeys([*spec.free, "h", "h2", "h6", "hh6"]))
     src = "\n".join(
@@ -560,7 +564,7 @@ def _compile_loop(
     per_call: Sequence[str],
     gusts: Sequence[str],
     namespace: Mapping[str, Any],
-) -> tuple[Callable, tuple[str, ...], str]:
+) -> tuple[Callable[..., Any], tuple[str, ...], str]:
     at_step = [f"{g}_i" for g in gusts]
     lines = _rk4_source(spec.pos, spec.vel, spec.args, at_step)[:-1]  # no return
     guard_names = _names(ast.parse(guard), ast.Load) - set(state) - {"contact"}

@@ -609,4 +609,5 @@ def linearized_planar_rhs(
 ) -> np.ndarray:
     """Derivative of ``(x, x_rate, theta, theta_rate)`` by paper 000 Eqs. (13)-(14)."""
     a, b = linearized_planar_matrices(trolley_mass, payload_mass, gravity, rope)
-    return a @ np.asarray(state, dtype=float) + b * force
+    rate: np.ndarray = a @ np.asarray(state, dtype=float) + b * force
+    return rate

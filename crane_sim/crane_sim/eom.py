@@ -138,7 +138,7 @@ def planar_rhs(
     (x_acc [m/s²], alpha_acc [rad/s²], rope_acc [m/s²])
     """
     if hoist_on:
-        ldd = winch_acceleration(rope, ld)
+        ldd = winch_acceleration(rope, ld)  # type: ignore[call-arg]  # codegen inlines it
     else:
         ldd = 0.0
     sa = sin(a)
@@ -226,7 +226,7 @@ def spatial_rhs(
     (x_acc, y_acc [m/s²], alpha_acc, beta_acc [rad/s²], rope_acc [m/s²])
     """
     if hoist_on:
-        ldd = winch_acceleration(rope, ld)
+        ldd = winch_acceleration(rope, ld)  # type: ignore[call-arg]  # codegen inlines it
     else:
         ldd = 0.0
     sa = sin(a)

@@ -25,6 +25,7 @@ from __future__ import annotations
 import functools
 import math
 from collections import deque
+from collections.abc import Callable
 from types import ModuleType
 from typing import Any, NamedTuple
 
@@ -180,7 +181,10 @@ def _constrain(s: list[float], k: Coeffs, cnt: Counters) -> None:
 
 _STATE = ("x", "y", "a", "b", "rope", "vx", "vy", "wa", "wb", "ld")
 _RECORD = ("a", "b", "wa", "wb")
-_INLINE = {"winch_acceleration": eom.winch_acceleration, "cos_of": eom.cos_exact}
+_INLINE: dict[str, Callable[..., Any]] = {
+    "winch_acceleration": eom.winch_acceleration,
+    "cos_of": eom.cos_exact,
+}
 # After a step the constraints apply only when a limit is near or a contact holds (cheap
 # comparisons of locals, so the common step pays no call).
 _SPATIAL_GUARD = (
@@ -280,7 +284,7 @@ def integrate_spatial(
     cnt: Counters,
     gust_x: list[float] | None = None,
     gust_y: list[float] | None = None,
-    record: deque | None = None,
+    record: deque[tuple[float, float, float, float]] | None = None,
 ) -> None:
     """Advance ``s`` (10 floats, modified in place) by ``n_steps`` RK4 steps of ``k.dt``.
 
@@ -305,7 +309,7 @@ def integrate_planar(
     wind_x: float,
     cnt: Counters,
     gust_x: list[float] | None = None,
-    record: deque | None = None,
+    record: deque[tuple[float, float, float, float]] | None = None,
 ) -> None:
     """:func:`integrate_spatial` restricted to ``beta = beta_rate = y_rate = 0``, no y force.
 

@@ -393,7 +393,7 @@ class CranePlant:
     def _output(
         self,
         sway: tuple[float, float, float, float],
-        noise: tuple,
+        noise: tuple[float, float, float, float],
         status: int = 0,
         age: float = 0.0,
         rope_scale: float = 1.0,

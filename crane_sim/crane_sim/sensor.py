@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from typing import NamedTuple
+from typing import NamedTuple, cast
 
 import numpy as np
 
@@ -88,16 +88,19 @@ class SwaySensor:
         self.noisy = self.angle_noise > 0.0 or self.rate_noise > 0.0
         self.dropout = (float(dropout_start), float(dropout_start) + float(dropout_duration))
         self.fault = fault
-        self._initial = tuple(initial)
+        self._initial = cast("tuple[float, float, float, float]", tuple(initial))
         depth = self.delay_steps + self.frame_steps
         # history[-1] is the newest internal step; the kernels append to it after each step
-        self.history: deque | None = None
+        self.history: deque[tuple[float, float, float, float]] | None = None
         if depth > 1:
             self.history = deque([self._initial] * depth, maxlen=depth)
         self._rng = np.random.default_rng(seed)
         self._noise_key = -1
         self._noise = (0.0, 0.0, 0.0, 0.0)
-        self._stuck: tuple | None = None
+        # (sample, noise) of the last reading before a ``stuck`` fault
+        self._stuck: (
+            tuple[tuple[float, float, float, float], tuple[float, float, float, float]] | None
+        ) = None
 
     def _sample_step(self, step: int) -> int:
         """Internal step at which the newest sample available at ``step`` was taken."""

@@ -15,7 +15,7 @@ from crane_sim.model import CraneParams, CranePlant
 OUTPUT_FIELDS = [f.name for f in dataclasses.fields(BatchOutput) if f.name != "time"]
 
 
-def _run_both(base: CraneParams, per: dict, states: np.ndarray, inputs, dt_ctrl: float):  # noqa: ANN001, ANN202
+def _run_both(base: CraneParams, per: dict, states: np.ndarray, inputs, dt_ctrl: float):
     n = states.shape[0]
     batch = CraneBatch(base, n, per_scenario=per, state=states)
     plants = [

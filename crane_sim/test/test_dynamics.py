@@ -35,13 +35,13 @@ def _fd_lagrange_accelerations(
     eye = np.eye(4)
     hc = 1e-30
 
-    def lag(q_, qd_, el_, eld_):  # noqa: ANN001, ANN202
+    def lag(q_, qd_, el_, eld_):
         return dyn.lagrangian(q_, qd_, el_, eld_, p)
 
-    def grad_qd(q_, qd_, el_, eld_):  # noqa: ANN001, ANN202
+    def grad_qd(q_, qd_, el_, eld_):
         return np.array([lag(q_, qd_ + 1j * hc * eye[i], el_, eld_).imag / hc for i in range(4)])
 
-    def grad_q(q_, qd_, el_, eld_):  # noqa: ANN001, ANN202
+    def grad_q(q_, qd_, el_, eld_):
         return np.array([lag(q_ + 1j * hc * eye[i], qd_, el_, eld_).imag / hc for i in range(4)])
 
     e = 1e-5
@@ -231,7 +231,7 @@ def test_generated_scalar_code_has_the_definitions_bits():
         assert_allclose([ax[0], aa[0]], want[:2], rtol=1e-14)
 
 
-def _rk4_reference(p, s, fx, fy, hr, n):  # noqa: ANN001, ANN202
+def _rk4_reference(p, s, fx, fy, hr, n):
     h = p.dt
     y = np.array(s, dtype=float)
     for _ in range(n):
@@ -372,7 +372,7 @@ _OMEGA0 = math.sqrt(
 _C_SHIFT = _KAPPA / 4 + 1 / 16
 
 
-def _linear_response(force_of_t, theta0: float, t_end: float, dt: float, rope: float):  # noqa: ANN001, ANN202
+def _linear_response(force_of_t, theta0: float, t_end: float, dt: float, rope: float):
     """Exact zero-order-hold solution of paper 000 Eqs. (13)-(14)."""
     a, b = dyn.linearized_planar_matrices(P0.trolley_mass, P0.payload_mass, P0.gravity, rope)
     aug = np.zeros((5, 5))
@@ -388,7 +388,7 @@ def _linear_response(force_of_t, theta0: float, t_end: float, dt: float, rope: f
     return np.array(out)
 
 
-def _nonlinear_response(force_of_t, theta0: float, t_end: float, dt: float):  # noqa: ANN001, ANN202
+def _nonlinear_response(force_of_t, theta0: float, t_end: float, dt: float):
     plant = CranePlant(P0, trolley_angle=theta0)
     out = []
     for k in range(int(round(t_end / dt))):
