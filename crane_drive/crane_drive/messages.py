@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from crane_common.stamps import NS_PER_S, stamp_ns
+from crane_common.stamps import NS_PER_S, Stamp, stamp_ns
 from crane_drive.bridge import BridgeCommand, SwayReading
 from crane_drive.sway_estimator import MeasurementStatus
 from crane_interfaces.msg import SwayAngle
@@ -22,7 +22,7 @@ def to_reading(msg: SwayAngle) -> SwayReading:
     )
 
 
-def estimate_message(cmd: BridgeCommand, stamp, frame_id: str) -> SwayAngle | None:
+def estimate_message(cmd: BridgeCommand, stamp: Stamp, frame_id: str) -> SwayAngle | None:
     """The loop's sway estimate of one step as a SwayAngle (None where it did not run)."""
     trolley, gantry = cmd.sway
     if trolley is None or gantry is None:

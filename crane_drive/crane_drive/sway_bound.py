@@ -38,9 +38,26 @@ below about :math:`\\sigma_w/g` when the load is positioned; only the swing abou
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Required, TypeAlias, TypedDict, Unpack
 
 import numpy as np
+import numpy.typing as npt
 import scipy.linalg as sl
+
+if TYPE_CHECKING:
+
+    class _HoldModel(TypedDict, total=False):
+        """The keyword arguments of :func:`hold_bound` after ``rope_m`` and ``rho``."""
+
+        gust_std_m_s2: Required[float]
+        gust_time_s: Required[float]
+        angle_noise_rad: Required[float]
+        dt_s: float
+        camera_every: int
+        latency_steps: int
+        g: float
+
+    _Matrix: TypeAlias = npt.NDArray[np.float64]
 
 __all__ = ["HoldBound", "HoldDesign", "bound_at_accel", "hold_bound", "hold_design", "hold_model"]
 
@@ -55,7 +72,9 @@ class HoldBound:
     swing_std_rad: float  #: theta - w / g, the swing about the gusts' lean
 
 
-def _discretize(ac: np.ndarray, bc: np.ndarray, qc: np.ndarray, dt: float):
+def _discretize(
+    ac: np.ndarray, bc: np.ndarray, qc: np.ndarray, dt: float
+) -> tuple[_Matrix, _Matrix, _Matrix]:
     """Zero-order-hold A, B and the process noise covariance (Van Loan's method)."""
     n = ac.shape[0]
     m = np.zeros((2 * n, 2 * n))
@@ -76,7 +95,7 @@ def hold_model(
     dt_s: float,
     latency_steps: int,
     g: float = 9.81,
-):
+) -> tuple[_Matrix, _Matrix, _Matrix, _Matrix, _Matrix]:
     """Discrete model of the held load with the camera's delay line.
 
     Returns ``(A, B, Q, C_camera, C_drive)`` for the state
@@ -225,6 +244,10 @@ def hold_bound(
             sigma = phi @ sigma @ phi.T + qz
         if np.allclose(sigma, start, rtol=1e-11, atol=1e-16):
             break
+    # the quadratic forms are numpy scalars, which numpy's stubs type as arrays
+    e_var: float | _Matrix
+    th_var: float | _Matrix
+    sw_var: float | _Matrix
     e_var = u_var = th_var = sw_var = 0.0
     sel_e = np.zeros(2 * n)
     sel_e[0] = sel_e[2] = 1.0
@@ -248,7 +271,7 @@ def hold_bound(
     )
 
 
-def bound_at_accel(rope_m: float, accel_rms_m_s2: float, **model) -> HoldBound:
+def bound_at_accel(rope_m: float, accel_rms_m_s2: float, **model: Unpack[_HoldModel]) -> HoldBound:
     """The LQG hold that spends ``accel_rms_m_s2`` of acceleration (rms): the lowest load
     error any linear controller reaches with that much, found by bisection on ``rho``
     (``model``: the keyword arguments of :func:`hold_bound`)."""

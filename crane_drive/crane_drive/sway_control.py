@@ -65,8 +65,10 @@ import bisect
 import enum
 import math
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
+import numpy.typing as npt
 from scipy.linalg import solve_continuous_are
 
 from crane_drive.pendulum import pendulum_step, rope_pull
@@ -169,7 +171,7 @@ class SwayControlParams:
 
 def _lqr(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: float) -> np.ndarray:
     """Continuous LQR gain :math:`K = R^{-1} B^T P` of :math:`\\dot z = Az + Bu`."""
-    p = solve_continuous_are(a, b, q, np.array([[r]]))
+    p: npt.NDArray[np.float64] = solve_continuous_are(a, b, q, np.array([[r]]))
     return (b.T @ p / r).ravel()
 
 
@@ -411,7 +413,7 @@ class SwayAxisLoop:
             self._theta_r, self._rate_r = pendulum_step(
                 self._theta_r, self._rate_r, a_step, a_step, 0.0, rope0, rope_rate_m_s, g, dt
             )
-            self._x_r += 0.5 * (self._v_ref_prev + v_ref_m_s) * dt
+            self._x_r += 0.5 * (self._v_ref_prev + v_ref_m_s) * dt  # type: ignore[operator]  # set on the first step
         else:
             est.predict(t_s, 0.0, rope_m, rope_rate_m_s)
         if reading is not None:
@@ -442,7 +444,7 @@ class SwayAxisLoop:
         th_r, om_r = self._theta_r, self._rate_r
         phi = th - th_r - w / g
         phi_rate = om - om_r
-        dx = position_m - self._x_r
+        dx = position_m - cast(float, self._x_r)  # set on the first step
         p_err = dx + rope_m * (math.sin(th) - math.sin(th_r))
         p_rate = (
             velocity_m_s
@@ -468,6 +470,8 @@ class SwayAxisLoop:
                 self._rate_r *= decay
 
         # --- the law
+        law: SwayControlMode
+        z: tuple[float, ...]
         if mode is SwayControlMode.POSITIONING:
             law = mode
             z = (self._integral, p_err, p_rate, phi, phi_rate)

@@ -29,6 +29,7 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from crane_drive.pendulum import pendulum_step
 
@@ -101,7 +102,16 @@ class _Step:
 
     __slots__ = ("t", "u", "rope", "rope_rate", "dt", "z", "p")
 
-    def __init__(self, t, u, rope, rope_rate, dt, z, p):
+    def __init__(
+        self,
+        t: float,
+        u: float,
+        rope: float,
+        rope_rate: float,
+        dt: float,
+        z: tuple[float, float, float],
+        p: npt.NDArray[np.float64],
+    ) -> None:
         self.t, self.u = t, u  # time [s], the mean acceleration over the step [m/s^2]
         # the rope at the step's start [m], its rate [m/s], the step's length [s]
         self.rope, self.rope_rate, self.dt = rope, rope_rate, dt
@@ -248,7 +258,15 @@ class SwayEstimator:
         hit = self._cache[key] = (phi, phi.T, q)
         return hit
 
-    def _propagate(self, z, p, u, rope, rope_rate, dt):
+    def _propagate(
+        self,
+        z: tuple[float, float, float],
+        p: npt.NDArray[np.float64],
+        u: float,
+        rope: float,
+        rope_rate: float,
+        dt: float,
+    ) -> tuple[tuple[float, float, float], npt.NDArray[np.float64]]:
         w = z[2]
         th, om = pendulum_step(z[0], z[1], u, u, w, rope, rope_rate, self.params.gravity_m_s2, dt)
         phi, phi_t, q = self._transition(rope + 0.5 * rope_rate * dt, rope_rate, dt)
@@ -378,5 +396,5 @@ class SwayEstimator:
     def reset(self) -> None:
         """Forget the estimate (as new); the counters go on, as /diagnostics counts do."""
         counters = self.counters
-        self.__init__(self.params)
+        self.__init__(self.params)  # type: ignore[misc]  # re-runs this class's own __init__
         self.counters = counters

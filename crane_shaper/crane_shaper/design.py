@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal, TypedDict, cast
 
 import numpy as np
 
@@ -36,12 +36,20 @@ DriveMode = Literal["force", "speed"]
 DRIVE_MODES: tuple[str, ...] = ("force", "speed")
 STANDARD_GRAVITY = 9.81  # [m/s^2], as paper 000 Table 1
 
+if TYPE_CHECKING:
 
-def validate_drive_mode(drive_mode: str) -> str:
+    class _ModelKeywords(TypedDict):
+        """The keywords :func:`frequency_band` passes on to :func:`design_frequency`."""
+
+        trolley_mass_kg: float | None
+        gravity_m_s2: float
+
+
+def validate_drive_mode(drive_mode: str) -> DriveMode:
     mode = str(drive_mode).strip().lower()
     if mode not in DRIVE_MODES:
         raise ValueError(f"drive_mode must be one of {', '.join(DRIVE_MODES)}, got {drive_mode!r}")
-    return mode
+    return cast(DriveMode, mode)
 
 
 def design_frequency(
@@ -116,7 +124,7 @@ def frequency_band(
         check_range(name, value, 0.0, 1.0, high_open=True)
     mode = validate_drive_mode(drive_mode)
     length = check_range("rope_length_m", rope_length_m, 0.0, low_open=True, unit="m")
-    kw = {"trolley_mass_kg": trolley_mass_kg, "gravity_m_s2": gravity_m_s2}
+    kw: _ModelKeywords = {"trolley_mass_kg": trolley_mass_kg, "gravity_m_s2": gravity_m_s2}
 
     def omega(length_factor: float, mass_factor: float) -> float:
         mass = None if payload_mass_kg is None else payload_mass_kg * mass_factor

@@ -78,6 +78,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
+import numpy.typing as npt
 
 from .shapers import get_spec, shaper_phases, validate_damping, validate_frequency
 
@@ -432,7 +433,9 @@ class ShapingFilter:
 
 
 # ---------------------------------------------------------------------- offline reference
-def rate_limit(demand, dt_s: float, max_rate: float, initial_value: float = 0.0) -> np.ndarray:
+def rate_limit(
+    demand: npt.ArrayLike, dt_s: float, max_rate: float, initial_value: float = 0.0
+) -> npt.NDArray[np.float64]:
     """Limiter nodes ``r_0..r_N`` for demands ``d_0..d_{N-1}`` (``r_{k+1}`` from ``d_k``)."""
     d = np.asarray(demand, dtype=float)
     r = np.empty(d.size + 1)
@@ -444,8 +447,13 @@ def rate_limit(demand, dt_s: float, max_rate: float, initial_value: float = 0.0)
 
 
 def shape_offline(
-    demand, dt_s: float, max_rate: float, amplitudes, times_s, initial_value: float = 0.0
-) -> tuple[np.ndarray, np.ndarray]:
+    demand: npt.ArrayLike,
+    dt_s: float,
+    max_rate: float,
+    amplitudes: npt.ArrayLike,
+    times_s: npt.ArrayLike,
+    initial_value: float = 0.0,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
     """Offline (whole-signal) equivalent of :class:`ShapingFilter` at a fixed frequency.
 
     Returns ``(values, rates)`` sample by sample as ``update`` would: ``values[k] = y(t_k)``

@@ -27,8 +27,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any, overload
 
 import numpy as np
+import numpy.typing as npt
 from scipy.optimize import brentq
 
 from crane_common.validation import check_range
@@ -41,7 +43,9 @@ from .shapers import validate_damping, validate_frequency
 TOLERANCE_SLACK = 1e-9
 
 
-def _as_shaper(amplitudes, times) -> tuple[np.ndarray, np.ndarray]:
+def _as_shaper(
+    amplitudes: npt.ArrayLike, times: npt.ArrayLike
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
     a = np.atleast_1d(np.asarray(amplitudes, dtype=float))
     t = np.atleast_1d(np.asarray(times, dtype=float))
     if a.ndim != 1 or a.shape != t.shape or a.size == 0:
@@ -54,7 +58,30 @@ def _as_shaper(amplitudes, times) -> tuple[np.ndarray, np.ndarray]:
     return a, t
 
 
-def residual_vibration(amplitudes, times, omega_rad_s, damping_ratio: float = 0.0):
+@overload
+def residual_vibration(
+    amplitudes: npt.ArrayLike, times: npt.ArrayLike, omega_rad_s: float, damping_ratio: float = ...
+) -> float: ...
+@overload
+def residual_vibration(
+    amplitudes: npt.ArrayLike,
+    times: npt.ArrayLike,
+    omega_rad_s: npt.NDArray[np.floating[Any]],
+    damping_ratio: float = ...,
+) -> npt.NDArray[np.float64]: ...
+@overload
+def residual_vibration(
+    amplitudes: npt.ArrayLike,
+    times: npt.ArrayLike,
+    omega_rad_s: npt.ArrayLike,
+    damping_ratio: float = ...,
+) -> float | npt.NDArray[np.float64]: ...
+def residual_vibration(
+    amplitudes: npt.ArrayLike,
+    times: npt.ArrayLike,
+    omega_rad_s: npt.ArrayLike,
+    damping_ratio: float = 0.0,
+) -> float | npt.NDArray[np.float64]:
     r"""Singer-Seering residual vibration :math:`V(\omega, \zeta)` (fraction, 1 = unshaped).
 
     Parameters
@@ -87,8 +114,12 @@ def residual_vibration(amplitudes, times, omega_rad_s, damping_ratio: float = 0.
 
 
 def sensitivity_curve(
-    amplitudes, times, design_omega_rad_s: float, damping_ratio: float = 0.0, ratios=None
-) -> tuple[np.ndarray, np.ndarray]:
+    amplitudes: npt.ArrayLike,
+    times: npt.ArrayLike,
+    design_omega_rad_s: float,
+    damping_ratio: float = 0.0,
+    ratios: npt.ArrayLike | None = None,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
     """Residual vibration against the normalized frequency ``omega / design_omega``.
 
     Returns ``(ratios, V)``; ``ratios`` defaults to 0..2 in 401 steps.
@@ -116,8 +147,8 @@ class InsensitivityBand:
 
 
 def insensitivity_band(
-    amplitudes,
-    times,
+    amplitudes: npt.ArrayLike,
+    times: npt.ArrayLike,
     design_omega_rad_s: float,
     damping_ratio: float = 0.0,
     tolerance: float = 0.05,
@@ -154,8 +185,8 @@ def insensitivity_band(
 
 
 def insensitivity(
-    amplitudes,
-    times,
+    amplitudes: npt.ArrayLike,
+    times: npt.ArrayLike,
     design_omega_rad_s: float,
     damping_ratio: float = 0.0,
     tolerance: float = 0.05,
@@ -165,8 +196,8 @@ def insensitivity(
 
 
 def worst_residual(
-    amplitudes,
-    times,
+    amplitudes: npt.ArrayLike,
+    times: npt.ArrayLike,
     omega_low_rad_s: float,
     omega_high_rad_s: float,
     damping_ratio: float = 0.0,

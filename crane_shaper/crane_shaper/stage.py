@@ -23,11 +23,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import cast
 
 from crane_common.crane import DEFAULT_CRANE
 from crane_common.reference import Reference as Reference  # the one type, re-exported
 from crane_common.validation import check_range
-from crane_shaper.design import DRIVE_MODES, design_frequency
+from crane_shaper.design import DRIVE_MODES, DriveMode, design_frequency
 from crane_shaper.filter import FilterParams, ShapingFilter
 from crane_shaper.shapers import get_spec, validate_damping
 
@@ -41,7 +42,7 @@ class ShaperConfig:
     """Everything the stage needs, SI units; validated on construction."""
 
     control_period_s: float = 0.01
-    drive_mode: str = "speed"
+    drive_mode: DriveMode = "speed"
     kind: str = "zvd"
     damping_ratio: float = 0.0
     frequency_override_rad_s: float = 0.0  # > 0: a measured sway frequency replaces the model
@@ -78,8 +79,10 @@ class ShaperConfig:
     def axis_rate(self, axis: str) -> float:
         """Rate limit of a demand fraction [1/s]: a_max / v_max, or F'_max / F_max."""
         if self.drive_mode == "force":
-            return self.max_force_rate / getattr(self, f"{axis}_max_force")
-        return getattr(self, f"{axis}_max_accel") / getattr(self, f"{axis}_max_speed")
+            return self.max_force_rate / cast(float, getattr(self, f"{axis}_max_force"))
+        return cast(float, getattr(self, f"{axis}_max_accel")) / cast(
+            float, getattr(self, f"{axis}_max_speed")
+        )
 
     def frequency(self, axis: str, rope_length_m: float) -> float:
         """Sway frequency the axis's shaper is tuned to [rad/s]."""
