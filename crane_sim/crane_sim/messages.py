@@ -6,16 +6,14 @@ offline bag equal.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
+from crane_common.stamps import Stamp
 from crane_interfaces.msg import SwayAngle, TrolleyState
 from crane_sim.model import PlantOutput
 
-if TYPE_CHECKING:
-    from builtin_interfaces.msg import Time
 
-
-def output_messages(out: PlantOutput, stamp: Time, frame_id: str) -> tuple[TrolleyState, SwayAngle]:
+def output_messages(
+    out: PlantOutput, stamp: Stamp, frame_id: str
+) -> tuple[TrolleyState, SwayAngle]:
     """TrolleyState and SwayAngle of one step, both with ``stamp`` (builtin_interfaces/Time)."""
     state = TrolleyState(
         trolley_position=out.trolley_position,
@@ -40,14 +38,14 @@ def output_messages(out: PlantOutput, stamp: Time, frame_id: str) -> tuple[Troll
 
 
 def true_sway_message(
-    sway: tuple[float, float, float, float], stamp: Time, frame_id: str
+    sway: tuple[float, float, float, float], stamp: Stamp, frame_id: str
 ) -> SwayAngle:
     """``sway_angle_true``: the exact sway ``CranePlant.true_sway()``, FRESH with age 0."""
     return _sway_message(sway, SwayAngle.STATUS_FRESH, 0.0, stamp, frame_id)
 
 
 def _sway_message(
-    sway: tuple[float, float, float, float], status: int, age: float, stamp: Time, frame_id: str
+    sway: tuple[float, float, float, float], status: int, age: float, stamp: Stamp, frame_id: str
 ) -> SwayAngle:
     trolley_angle, trolley_rate, gantry_angle, gantry_rate = sway
     msg = SwayAngle(
