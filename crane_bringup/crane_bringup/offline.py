@@ -76,7 +76,6 @@ def run_offline(
     from crane_interfaces.msg import (
         DriveForce,
         JoystickCommand,
-        VelocityReference,
     )
     from crane_shaper.config import build_config as shaper_config
     from crane_shaper.stage import Demand, ShaperStage
@@ -209,18 +208,7 @@ def run_offline(
             (Source.TRAJECTORY, tref, "trajectory"),
         ):
             if recording:
-                msg = _stamp(
-                    VelocityReference(
-                        trolley_velocity=ref.trolley_velocity,
-                        trolley_acceleration=ref.trolley_acceleration,
-                        gantry_velocity=ref.gantry_velocity,
-                        gantry_acceleration=ref.gantry_acceleration,
-                        rope_rate=ref.rope_rate,
-                        source=name,
-                        active=ref.active,
-                    ),
-                    ns,
-                )
+                msg = _stamp(ref.to_msg(name), ns)
                 write(f"{name}/velocity_reference", msg, ns)
             bridge.on_reference(
                 source,
