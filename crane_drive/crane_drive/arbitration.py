@@ -53,7 +53,7 @@ from typing import Any
 
 # the one reference type (crane_common.reference), re-exported for the drive's users
 from crane_common.reference import Reference as Reference
-from crane_drive._validation import check_range, replace_checked
+from crane_common.validation import check_range, replace_checked
 
 
 class Source(enum.StrEnum):

@@ -44,7 +44,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from crane_drive._validation import check_range, replace_checked
+from crane_common.shapers import sway_frequency
+from crane_common.validation import check_range, replace_checked
 from crane_drive.arbitration import (
     Arbiter,
     ArbiterDecision,
@@ -61,8 +62,6 @@ from crane_drive.shaped_ramp import (
     ImpulseShaper,
     ShapedRamp,
     ShaperDesign,
-    sway_frequency_force_mode,
-    sway_frequency_speed_mode,
     zv_shaper,
 )
 from crane_drive.soft_limits import BrakingModel, SoftLimitGuard, SoftLimitParams
@@ -456,12 +455,15 @@ class DriveBridge:
         return shaper
 
     def _shaper_speed_mode(self, rope_m: float) -> ImpulseShaper:
-        return self._shaper(sway_frequency_speed_mode(self.params.gravity_m_s2, rope_m))
+        return self._shaper(sway_frequency(rope_m, self.params.gravity_m_s2))
 
     def _shaper_force_mode(self, axis: _Axis, rope_m: float) -> ImpulseShaper:
         p = axis.params
-        omega = sway_frequency_force_mode(
-            self.params.gravity_m_s2, rope_m, p.axis_mass_kg, p.payload_mass_kg
+        omega = sway_frequency(
+            rope_m,
+            self.params.gravity_m_s2,
+            axis_mass_kg=p.axis_mass_kg,
+            payload_mass_kg=p.payload_mass_kg,
         )
         return self._shaper(omega)
 

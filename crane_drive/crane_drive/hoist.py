@@ -28,7 +28,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from crane_drive._validation import check_range, replace_checked
+from crane_common.validation import check_range, replace_checked
 from crane_drive.speed_loop import rate_limit
 
 

@@ -36,7 +36,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from crane_common import shapers
-from crane_drive._validation import check_range
+from crane_common.validation import check_range
 
 #: tolerance on the sum of shaper amplitudes
 _AMPLITUDE_SUM_TOL = 1e-9
@@ -100,28 +100,6 @@ def zv_shaper(omega_rad_s: float, damping_ratio: float = 0.0) -> ImpulseShaper:
     check_range("damping_ratio", damping_ratio, 0.0, 1.0, high_open=True)
     amplitudes, times = shapers.zv_shaper(float(omega_rad_s), float(damping_ratio))
     return ImpulseShaper(tuple(amplitudes.tolist()), tuple(times.tolist()))
-
-
-def sway_frequency_speed_mode(gravity_m_s2: float, rope_length_m: float) -> float:
-    """Sway frequency seen under a stiff speed loop, :math:`\\sqrt{g/L}` [rad/s].
-
-    :func:`crane_common.shapers.sway_frequency` with the drive's argument order.
-    """
-    return shapers.sway_frequency(rope_length_m, gravity_m_s2)
-
-
-def sway_frequency_force_mode(
-    gravity_m_s2: float, rope_length_m: float, axis_mass_kg: float, payload_mass_kg: float
-) -> float:
-    """Sway frequency of a force-driven cart, :math:`\\sqrt{(M+m) g / (M L)}` [rad/s].
-
-    ``axis_mass_kg`` is the moving mass of the axis without the payload (trolley for the
-    trolley axis, gantry plus trolley for the gantry axis); computed by
-    :func:`crane_common.shapers.sway_frequency`.
-    """
-    return shapers.sway_frequency(
-        rope_length_m, gravity_m_s2, axis_mass_kg=axis_mass_kg, payload_mass_kg=payload_mass_kg
-    )
 
 
 @dataclass(frozen=True)

@@ -31,7 +31,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from crane_drive._validation import check_range, replace_checked
+from crane_common.validation import check_range, replace_checked
 from crane_drive.shaped_ramp import ImpulseShaper, ShapedRamp
 
 #: braking distance model: speed magnitude [m/s] -> distance [m]

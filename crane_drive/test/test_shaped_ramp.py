@@ -8,11 +8,10 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from crane_common.shapers import sway_frequency
 from crane_drive.shaped_ramp import (
     ImpulseShaper,
     ShapedRamp,
-    sway_frequency_force_mode,
-    sway_frequency_speed_mode,
     zv_shaper,
 )
 
@@ -33,8 +32,10 @@ def test_zv_closed_form() -> None:
 
 def test_frequencies_match_design_brief() -> None:
     # docs/design.md §3: 0.990 rad/s under a stiff speed loop, 1.469 rad/s force driven
-    assert sway_frequency_speed_mode(G, 10.0) == pytest.approx(0.990, abs=1e-3)
-    assert sway_frequency_force_mode(G, 10.0, 25_000.0, 30_000.0) == pytest.approx(1.469, abs=1e-3)
+    assert sway_frequency(10.0, G) == pytest.approx(0.990, abs=1e-3)
+    assert sway_frequency(
+        10.0, G, axis_mass_kg=25_000.0, payload_mass_kg=30_000.0
+    ) == pytest.approx(1.469, abs=1e-3)
 
 
 @pytest.mark.parametrize("v0", [2.0, -1.3])
