@@ -1,0 +1,56 @@
+"""Gaps the mutation run (tools/mutation.py) found in the drive's cores: the stale-reference
+counter, the winch rate limit's lower bound, and the soft-limit guard with its own braking
+model."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from crane_drive.arbitration import Arbiter, ArbiterParams, Reference, Source
+from crane_drive.hoist import HoistParams
+from crane_drive.shaped_ramp import zv_shaper
+from crane_drive.soft_limits import (
+    SoftLimitGuard,
+    SoftLimitParams,
+    braking_distance,
+    max_speed_within,
+    speed_caps,
+)
+
+
+def test_every_reference_stale_on_arrival_is_counted() -> None:
+    arb = Arbiter(ArbiterParams(command_timeout_s=0.2))
+    assert arb.on_reference(Source.SHAPER, Reference(1.0), now_s=1.1)  # fresh: not counted
+    assert arb.counters.rejected_stale == 0
+    for k, now in enumerate((1.5, 1.6, 1.7), start=1):
+        assert not arb.on_reference(Source.TRAJECTORY, Reference(1.0), now_s=now)
+        assert arb.counters.rejected_stale == k
+
+
+@pytest.mark.parametrize("rate", [0.0, -1.0])
+def test_the_winch_rate_limit_must_be_positive(rate: float) -> None:
+    with pytest.raises(ValueError, match="rate_max_m_s"):
+        HoistParams(rate_max_m_s=rate)
+    with pytest.raises(ValueError, match="rate_max_m_s"):
+        HoistParams().replace_checked(rate_max_m_s=rate)
+    assert HoistParams(rate_max_m_s=1e-3).rate_max_m_s == 1e-3
+
+
+def test_guard_inverts_its_own_braking_model() -> None:
+    p = SoftLimitParams(-17.0, 37.0, 0.5)
+    shaper = zv_shaper(math.sqrt(9.81 / 10.0))
+    tc = shaper.centroid_s
+    # the shaped-ramp distance as a generic model: its inverse is the closed form
+    guard = SoftLimitGuard(p, 0.3, braking_model=lambda v: braking_distance(v, 0.3, tc))
+    for x in (0.0, 30.0, 36.0):
+        expected = max_speed_within(37.0 - 0.5 - x, 0.3, tc)
+        assert guard.allowed_speed(x, 1, shaper) == pytest.approx(expected, abs=1e-5)
+        expected_lo = max_speed_within(x + 17.0 - 0.5, 0.3, tc)
+        assert guard.allowed_speed(x, -1, shaper) == pytest.approx(expected_lo, abs=1e-5)
+    assert guard.allowed_speed(36.8, 1, shaper) == 0.0  # inside the margin
+    # a model that always fits: the search's upper bound, as speed_caps gives it
+    free = SoftLimitGuard(p, 0.3, braking_model=lambda v: 0.0)
+    assert free.allowed_speed(30.0, 1, shaper) == speed_caps(p, 30.0, 0.3, tc, lambda v: 0.0)[1]
+    assert free.allowed_speed(30.0, 1, shaper) > 10.0
