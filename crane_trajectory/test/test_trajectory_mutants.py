@@ -1,10 +1,13 @@
 """Gaps the mutation run (tools/mutation.py) found in the trajectory cores: the harmonic
 law's closed forms (HarmonicShape.evaluate, the hold of SpeedChangeDesign.unit_at, reached
-only by designs without a break table), jerk_rate_factor, and Trajectory.report() on a
-move whose rope changes length."""
+only by designs without a break table), jerk_rate_factor, force_linear, choose_cruise's
+edges, a gantry move with a hold while hoisting, the force-rate correction of a two-axis
+move, the hoist envelope of a profile that reverses, the refusals' texts, and
+Trajectory.report() on a move whose rope changes length."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -17,9 +20,12 @@ from crane_trajectory.laws import (
     HarmonicShape,
     JerkLimitedShape,
     acceleration_channel,
+    force_channel,
+    force_linear,
     jerk_rate_factor,
 )
 from crane_trajectory.presets import PAPER_GANTRY, PAPER_HOIST, PAPER_TROLLEY
+from crane_trajectory.profiles import choose_cruise, plan_hoist
 from crane_trajectory.speed_change import design_speed_change
 
 G = 9.81
@@ -129,3 +135,158 @@ def test_report_uses_the_rope_length_at_each_speed_change() -> None:
     # the hoist moved between the first and the last change: the bounds differ
     assert ropes[-1] - ropes[0] > 5.0
     assert changes[-1]["sway_free_bound"] != pytest.approx(changes[0]["sway_free_bound"])
+
+
+def test_force_linear_is_the_small_angle_force_on_a_hoisting_load() -> None:
+    """F = m1 s1'' + m2 s2'' with s1 = s2 + L phi and s2'' = (g - L'') phi, differentiated
+    numerically on phi(t) = 0.05 sin(1.3 t), L(t) = 10 + 0.4 t^2."""
+    m1, m2 = 5_000.0, 50_000.0
+    t = np.linspace(0.5, 3.0, 11)
+    h = 1e-4
+
+    def phi(x):
+        return 0.05 * np.sin(1.3 * x)
+
+    def rope(x):
+        return 10.0 + 0.4 * x * x
+
+    def d2(f, x):
+        return (f(x + h) - 2.0 * f(x) + f(x - h)) / (h * h)
+
+    s2_dd = (G - 0.8) * phi(t)
+    s1_dd = s2_dd + d2(lambda x: rope(x) * phi(x), t)
+    expected = m1 * s1_dd + m2 * s2_dd
+    phi_d = 0.05 * 1.3 * np.cos(1.3 * t)
+    phi_dd = -0.05 * 1.3**2 * np.sin(1.3 * t)
+    got = np.array(
+        [
+            force_linear(phi(x), p_dd, m1, m2, rope(x), G, p_d, 0.8 * x, 0.8)
+            for x, p_d, p_dd in zip(t, phi_d, phi_dd, strict=True)
+        ]
+    )
+    np.testing.assert_allclose(got, expected, rtol=1e-5, atol=1.0)
+    # a still rope: the force channel's c (phi + lambda phi'')
+    ch = force_channel(m1, m2, 10.0, G, 1e5, 1e5)
+    still = force_linear(phi(t), phi_dd, m1, m2, 10.0, G)
+    np.testing.assert_allclose(still, ch.gain * (phi(t) + ch.lam * phi_dd), rtol=1e-12)
+
+
+def _linear_duration(dv):
+    return 2.0 * np.abs(dv)  # T(|dv|) = 2 |dv| s: f(V) = 2 V^2 from rest
+
+
+def test_choose_cruise_a_distance_covered_by_reaching_full_speed_has_no_cruise() -> None:
+    # D = f(vmax) = 2 vmax^2 = 8 m: up to 2 m/s and straight back down, 4 s + 4 s
+    speed, cruise, total = choose_cruise(0.0, 8.0, 2.0, _linear_duration)
+    assert speed == pytest.approx(2.0, abs=1e-12)
+    assert cruise == pytest.approx(0.0, abs=1e-9)
+    assert total == pytest.approx(8.0, abs=1e-9)
+    # one metre more: 0.5 s at full speed
+    speed, cruise, total = choose_cruise(0.0, 9.0, 2.0, _linear_duration)
+    assert (speed, cruise, total) == pytest.approx((2.0, 0.5, 8.5), abs=1e-9)
+
+
+@pytest.mark.parametrize("dist", [1.0, -3.0, 0.37])
+def test_choose_cruise_a_short_move_is_the_root_of_f_equal_d(dist: float) -> None:
+    # never cruising: 2 V^2 = |D|, V = sqrt(|D| / 2), total 2 T(V) = 4 V
+    v = math.copysign(math.sqrt(abs(dist) / 2.0), dist)
+    speed, cruise, total = choose_cruise(0.0, dist, 2.0, _linear_duration)
+    assert speed == pytest.approx(v, rel=1e-9)
+    assert cruise == 0.0
+    assert total == pytest.approx(4.0 * abs(v), rel=1e-9)
+
+
+def test_a_gantry_move_long_enough_to_hold_while_hoisting() -> None:
+    """The fall-rate correction of a hold (Planner._fall_rates) on the gantry's plane: with
+    the trolley's 20 kN force limit the gantry's speed-up holds its angle while the rope
+    still lengthens."""
+    limits = dataclasses.replace(PAPER_GANTRY, max_force=20_000.0)
+    inp = MoveInput(
+        gantry=AxisState(0.0),
+        gantry_target=30.0,
+        rope_length=5.0,
+        rope_target=25.0,
+        trolley_limits=PAPER_TROLLEY,
+        gantry_limits=limits,
+        hoist_limits=PAPER_HOIST,
+    )
+    calc = Planner().calculate(inp)
+    assert calc.result is Result.Finished and calc.trajectory is not None, calc.reason
+    tr = calc.trajectory
+    first = tr.axes["gantry"].changes[0]
+    fall = first.start + first.design.shape.duration + first.design.hold
+    assert first.design.hold > 1.0 and fall < tr.hoist.duration  # the fall meets a moving rope
+    t = np.linspace(0.0, tr.duration, 4001)
+    d = tr.sample(t)
+    assert d["gantry_position"][-1] == pytest.approx(30.0, abs=1e-7)
+    assert abs(d["gantry_velocity"][-1]) < 1e-9
+    assert np.abs(d["gantry_velocity"]).max() <= limits.max_velocity * (1 + 1e-9)
+    assert abs(d["gantry_angle"][-1]) < 1e-9 and abs(d["gantry_angle_rate"][-1]) < 1e-9
+    assert d["rope_length"][-1] == pytest.approx(25.0, abs=1e-9)
+
+
+def test_a_two_axis_move_whose_force_rate_the_verification_corrects() -> None:
+    """The coupled sway planes push the gantry's exact force rate past what its design
+    assumed: Planner._verify scales the rate down until the plan meets the limit."""
+    gantry = dataclasses.replace(PAPER_GANTRY, max_force_rate=20_000.0)
+    inp = MoveInput(
+        trolley=AxisState(0.0),
+        trolley_target=10.0,
+        gantry=AxisState(0.0),
+        gantry_target=8.0,
+        rope_length=20.0,
+        trolley_limits=PAPER_TROLLEY,
+        gantry_limits=gantry,
+        hoist_limits=PAPER_HOIST,
+    )
+    calc = Planner().calculate(inp)
+    assert calc.result is Result.Finished and calc.trajectory is not None, calc.reason
+    tr = calc.trajectory
+    assert tr.iterations > 1
+    t = np.linspace(0.0, tr.duration, 100_001)
+    d = tr.sample(t)
+    for name, lim, target in (("trolley", PAPER_TROLLEY, 10.0), ("gantry", gantry, 8.0)):
+        assert d[f"{name}_position"][-1] == pytest.approx(target, abs=1e-7)
+        rate = np.abs(np.diff(d[f"{name}_force"]) / np.diff(t)).max()
+        assert rate <= lim.max_force_rate * (1 + 1e-4)
+        assert np.abs(d[f"{name}_force"]).max() <= lim.max_force * (1 + 1e-9)
+
+
+def test_the_envelope_of_a_hoist_profile_that_reverses() -> None:
+    """Lengthening at 1.5 m/s with a target 10 m shorter: the rope runs on, turns and
+    comes back, so the envelope samples the pieces (the reversal is inside one)."""
+    hoist = plan_hoist(20.0, 1.5, 10.0, 1.8, 0.8, 1.6)
+    l_min, l_max, rate_max, acc_max = hoist.envelope()
+    edges = hoist.breaks()
+    t = np.concatenate([np.linspace(a, b, 9) for a, b in zip(edges[:-1], edges[1:], strict=True)])
+    x, v, a, _ = hoist.evaluate(t)
+    assert (l_min, l_max) == pytest.approx((x.min(), x.max()), rel=1e-12)
+    assert (rate_max, acc_max) == pytest.approx((np.abs(v).max(), np.abs(a).max()), rel=1e-12)
+    # against a dense sampling: the turn above the start (9 samples a piece find it to
+    # within a few cm, from below), the target below
+    xd = hoist.evaluate(np.linspace(0.0, hoist.duration, 20_001))[0]
+    assert l_max > 20.5 and xd.max() - 0.05 < l_max <= xd.max()
+    assert l_min == pytest.approx(10.0, abs=1e-9)
+    assert rate_max == pytest.approx(1.8, rel=1e-9) and acc_max == pytest.approx(0.8, rel=1e-9)
+
+
+def test_a_rope_that_would_overrun_its_limit_is_refused_with_the_range() -> None:
+    # 49.5 m and lengthening at 1.8 m/s: stopping takes it past the 50 m limit
+    inp = MoveInput(rope_length=49.5, rope_rate=1.8, hoist_limits=PAPER_HOIST)
+    calc = Planner().calculate(inp)
+    assert calc.result is Result.ErrorTrajectoryOutsideLimits
+    hl = PAPER_HOIST
+    l_hi = plan_hoist(49.5, 1.8, None, hl.max_rate, hl.max_accel, hl.max_jerk).envelope()[1]
+    assert l_hi > 50.0
+    assert calc.reason == (
+        f"the rope would run to [49.500, {l_hi:.3f}] m, outside "
+        f"[{hl.min_length!r}, {hl.max_length!r}] m"
+    )
+
+
+@pytest.mark.parametrize("name", ["trolley_limits", "gantry_limits", "crane", "hoist_limits"])
+def test_a_move_input_of_the_wrong_type_is_named(name: str) -> None:
+    kinds = {"trolley_limits": "AxisLimits", "gantry_limits": "AxisLimits"}
+    kinds |= {"crane": "CraneMasses", "hoist_limits": "HoistLimits"}
+    with pytest.raises(ValueError, match=rf"^MoveInput\.{name} must be a {kinds[name]}$"):
+        MoveInput(**{name: object()})

@@ -167,3 +167,18 @@ def test_progress_is_the_fraction_of_the_plan_elapsed():
     assert all(b >= a for a, b in zip(progress, progress[1:], strict=False))
     # time-proportional: half the plan's duration gone is half the progress
     assert moving[len(moving) // 2] == pytest.approx(0.5, abs=0.01)
+
+
+def test_a_gantry_goal_moves_the_gantry_with_its_acceleration_feed_forward():
+    stage, plant = TrajectoryStage(config()), IdealPlant()
+    assert stage.request("g", Goal(trolley_position=6.0, gantry_position=-8.0)) is None
+    refs = run(stage, plant, 90.0)
+    [outcome] = stage.outcomes
+    assert outcome.status == "succeeded"
+    assert plant.y == pytest.approx(-8.0, abs=1e-3) and plant.x == pytest.approx(6.0, abs=1e-3)
+    moving = [r for r in refs if r.active]
+    assert min(r.gantry_velocity for r in moving) < -0.1  # the gantry did travel
+    for prev, ref in zip(moving, moving[1:], strict=False):
+        assert prev.gantry_acceleration == pytest.approx(
+            (ref.gantry_velocity - prev.gantry_velocity) / DT, abs=1e-6
+        )
