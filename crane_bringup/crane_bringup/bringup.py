@@ -25,6 +25,7 @@ import sys
 import tempfile
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -56,6 +57,7 @@ from crane_bringup.scenario import (
 from crane_bringup.supervisor import Supervisor
 
 CONNECT_TIMEOUT_S = 30.0
+CONNECT_POLL_S = 0.05  # how often the graph is asked whether it is connected [s, wall]
 FOXGLOVE_PORT = 8765  # crane-foxglove's default, the Foxglove app's default too
 INTERACTIVE_MAX_S = 3600.0  # an interactive session without --duration ends after this [s]
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
@@ -86,6 +88,20 @@ VIEWERS = {"foxglove"}
 # The supervisor's name for the one process of --composed (all four stages)
 COMPOSED = "graph"
 FAULT_STOP_WALL_S = 120.0
+
+
+def _at_most_every(period_s: float, pred: Callable[[], bool]) -> Callable[[], bool]:
+    """``pred``, asked at most once per ``period_s`` [s, wall]; False in between."""
+    due = [time.monotonic()]
+
+    def throttled() -> bool:
+        now = time.monotonic()
+        if now < due[0]:
+            return False
+        due[0] = now + period_s
+        return pred()
+
+    return throttled
 
 
 def fault_stop(player, spin_until) -> dict[str, Any]:
@@ -244,9 +260,10 @@ def run_graph(
                 executor.spin_once(timeout_sec=0.01)
             return ""
 
-        failure = spin_until(
-            lambda: not player.missing_connections(), CONNECT_TIMEOUT_S, "connecting the graph"
-        )
+        # The graph query costs about 3 ms; asked every 10 ms spin it would take a third of a
+        # core from the nodes starting beside it, so it is asked at most every 50 ms.
+        connected = _at_most_every(CONNECT_POLL_S, lambda: not player.missing_connections())
+        failure = spin_until(connected, CONNECT_TIMEOUT_S, "connecting the graph")
         if failure:
             missing = ", ".join(player.missing_connections())
             return RunOutcome(EXIT_FAILED, None, f"{failure}; missing: {missing}", [])

@@ -31,7 +31,6 @@ from typing import Any, overload
 
 import numpy as np
 import numpy.typing as npt
-from scipy.optimize import brentq
 
 from crane_common.validation import check_range
 
@@ -170,6 +169,11 @@ def insensitivity_band(
 
     if excess(1.0) > 0.0:
         return InsensitivityBand(1.0, 1.0, tol)
+    # Imported here: scipy.optimize takes 0.7 s to import, and every process that loads the
+    # shaper's design (each node's parameter specs in bringup, crane-offline) would pay it,
+    # while only an optimal-band design needs it.
+    from scipy.optimize import brentq
+
     edges = []
     for direction, stop in ((-1.0, resolution), (1.0, max_ratio)):
         grid = 1.0 + direction * resolution * np.arange(1, int(abs(stop - 1.0) / resolution) + 1)

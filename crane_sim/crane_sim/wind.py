@@ -19,7 +19,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.signal import lfilter
 
 __all__ = ["GustGenerator"]
 
@@ -45,6 +44,12 @@ class GustGenerator:
                 f"GustGenerator needs std >= 0, time_constant > 0, dt > 0; got "
                 f"std={std!r}, time_constant={time_constant!r}, dt={dt!r}"
             )
+        # Imported here, not with the module: scipy.signal takes 1.4 s to import, and every
+        # process that loads the plant's model (bringup reads its parameter specs, the
+        # nodes, crane-offline) would pay it, while only a plant with wind needs it.
+        from scipy.signal import lfilter
+
+        self._lfilter = lfilter
         self.std = float(std)
         self._phi = math.exp(-dt / time_constant)
         self._gain = self.std * math.sqrt(1.0 - self._phi * self._phi)
@@ -57,7 +62,7 @@ class GustGenerator:
             return [], []
         xi = self._rng.standard_normal((n, 2))
         # g_k = phi g_{k-1} + gain xi_k, continuing from the last sample (lfilter's zi).
-        out = lfilter(
+        out = self._lfilter(
             [self._gain], [1.0, -self._phi], xi, axis=0, zi=(self._phi * self._last)[None, :]
         )[0]
         self._last = out[-1].copy()
