@@ -45,7 +45,7 @@ PACKAGES = ("crane_common", "crane_sim", "crane_shaper", "crane_trajectory", "cr
 # crane_common's rclpy helpers. Their tests spin real nodes, so they are neither mutated nor run.
 EXCLUDED_MODULES = ("*_node.py", "crane_common/ros.py")
 # Unit tests that exercise only the excluded modules (collection would import rclpy).
-EXCLUDED_TESTS = {"crane_common": ("test_diagnostics.py",)}
+EXCLUDED_TESTS = {"crane_common": ("test_diagnostics.py", "test_writer_guard.py")}
 SURVIVOR_NOTES = ROOT / "tools" / "mutation_survivors.json"
 # mutmut's verdicts, grouped: a timeout is a mutant the tests stopped (an endless loop).
 DETECTED = ("killed", "timeout", "caught by type check")

@@ -247,6 +247,10 @@ class RecentIncrease:
         return self._changed_s is not None and now_s - self._changed_s < self.window_s
 
 
+# What rmw reports as a writer's node name before discovery has named its node.
+UNNAMED_NODE = "_NODE_NAME_UNKNOWN_"
+
+
 def publisher_names(node: Node, topic: str) -> list[str]:
     """The nodes publishing on ``topic`` (relative names resolved as the node resolves
     them), as sorted ``/namespace/name`` strings, from the graph."""
@@ -320,12 +324,24 @@ class WriterGuard:
         self._matched = self._subscription.get_publisher_count()
         self.publishers = publisher_names(self._node, self.topic)
         foreign = [n for n in self.publishers if n not in self.trusted]
-        if foreign and foreign != self.foreign:
-            self._node.get_logger().error(
-                f"refusing {self.topic}: published by {', '.join(foreign)}, not by "
-                f"{', '.join(sorted(self.trusted))}; its commands are ignored (the crane "
-                "stops) while they publish"
-            )
+        if foreign != self.foreign:
+            logger = self._node.get_logger()
+            named = [n for n in foreign if UNNAMED_NODE not in n]
+            if named:
+                logger.error(
+                    f"refusing {self.topic}: published by {', '.join(named)}, not by "
+                    f"{', '.join(sorted(self.trusted))}; its commands are ignored (the crane "
+                    "stops) while they publish"
+                )
+            elif foreign:
+                # Discovery has matched a writer before the graph knows its node (every
+                # start-up shows it for a moment): refused all the same, but no intruder.
+                logger.info(
+                    f"refusing {self.topic} until the graph names its new writer "
+                    f"({len(foreign)} not yet named)"
+                )
+            elif self.foreign:
+                logger.info(f"accepting {self.topic} again: every writer is trusted")
         self.foreign = foreign
         return foreign
 
