@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 from crane_common.shapers import sway_frequency
-from crane_trajectory import AxisState, MoveInput, Planner, Result
+from crane_trajectory import AxisState, MoveInput, Planner, Result, exact
+from crane_trajectory import planner as planner_mod
 from crane_trajectory.bounds import sway_free_bound
 from crane_trajectory.laws import (
     HarmonicShape,
@@ -290,3 +291,55 @@ def test_a_move_input_of_the_wrong_type_is_named(name: str) -> None:
     kinds |= {"crane": "CraneMasses", "hoist_limits": "HoistLimits"}
     with pytest.raises(ValueError, match=rf"^MoveInput\.{name} must be a {kinds[name]}$"):
         MoveInput(**{name: object()})
+
+
+@pytest.fixture
+def fresh_caches(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Empty the bases' module caches: the values are computed here, in this test, not
+    taken from whichever test (or mutmut's stats run, in the process it forks each mutant
+    from) filled them first."""
+    monkeypatch.setattr(exact, "_BASES", {})
+    monkeypatch.setattr(exact, "_WEIGHTS", {})
+    monkeypatch.setattr(planner_mod, "_SAMPLE_BASES", {})
+
+
+@pytest.mark.usefixtures("fresh_caches")
+@pytest.mark.parametrize("n", [10, 14])
+def test_piece_integration_from_freshly_built_bases(n: int) -> None:
+    # a(t) = 0.3 - 0.2 t + 0.05 t^3 + sin t on two pieces (smooth, not a polynomial)
+    breaks = np.array([0.0, 1.5, 4.0])
+    tn = exact.node_times(breaks, n)
+    acc = 0.3 - 0.2 * tn + 0.05 * tn**3 + np.sin(tn)
+    x0, v0 = -1.0, 0.25
+    xc, xk, vk = exact.integrate_pieces(breaks, exact.fit_pieces(acc, n), x0, v0)
+    b = breaks
+    v_true = v0 + 0.3 * b - 0.1 * b**2 + 0.0125 * b**4 + 1.0 - np.cos(b)
+    x_true = x0 + v0 * b + 0.15 * b**2 - b**3 / 30 + 0.0025 * b**5 + b - np.sin(b)
+    tol = 1e-9 if n == 10 else 1e-12
+    np.testing.assert_allclose(vk, v_true, atol=tol)
+    np.testing.assert_allclose(xk, x_true, atol=tol)
+    t = np.linspace(0.0, 4.0, 97)
+    x, v, a, _ = exact.PiecewiseMotion(breaks, xc, xk, vk).evaluate(t)
+    np.testing.assert_allclose(a, 0.3 - 0.2 * t + 0.05 * t**3 + np.sin(t), atol=1e-7)
+    np.testing.assert_allclose(
+        x, x0 + v0 * t + 0.15 * t**2 - t**3 / 30 + 0.0025 * t**5 + t - np.sin(t), atol=tol
+    )
+
+
+@pytest.mark.usefixtures("fresh_caches")
+def test_the_verification_sample_basis_from_a_fresh_cache() -> None:
+    """_sample_basis(n): node values of a piece -> its polynomial and s-derivative at 17
+    evenly spaced points of [-1, 1]; exact for a polynomial of degree < n."""
+    n = 10
+    s_nodes = exact.node_times(np.array([-1.0, 1.0]), n)[0]
+
+    def p(s):
+        return 1.0 + 2.0 * s - s**3 + 0.5 * s**7 - 0.25 * s**9
+
+    def dp(s):
+        return 2.0 - 3.0 * s**2 + 3.5 * s**6 - 2.25 * s**8
+
+    value, slope = planner_mod._sample_basis(n)
+    s = np.linspace(-1.0, 1.0, 17)
+    np.testing.assert_allclose(p(s_nodes) @ value, p(s), atol=1e-12)
+    np.testing.assert_allclose(p(s_nodes) @ slope, dp(s), atol=1e-10)
