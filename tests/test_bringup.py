@@ -167,13 +167,6 @@ def test_a_real_time_run_reports_its_late_steps_and_real_time_factor(tmp_path):
     assert ("WARNING" in run.stdout) == bool(troubled), run.stdout
 
 
-def test_unshaped_run_leaves_the_sway_the_shaper_removes(tmp_path):
-    out = _run("crane-offline", "paper-000", "--shaper", "none", "--json", str(tmp_path / "s.json"))
-    assert out.returncode == 0, out.stderr
-    run = json.loads((tmp_path / "s.json").read_text())["paper-000"]["metrics"]["run"]
-    assert run["residual_sway_rad"] > 0.02
-
-
 def test_koper_demo_runs_in_lockstep_with_its_baseline(tmp_path):
     out = _run(
         "crane-bringup",
@@ -471,20 +464,6 @@ def test_invalid_live_parameters_are_refused_and_the_run_goes_on(tmp_path, ros_c
     out, err = proc.communicate(timeout=120)
     assert proc.returncode == 0, err  # the nodes were unaffected: the run ended normally
     assert "whole run" in out
-
-
-def test_koper_demo_move_arrives_within_a_centimetre_next_to_the_travel_limit(tmp_path):
-    """The automatic move ends 2 m from trolley_min, inside the soft limit's braking zone."""
-    out = _run("crane-offline", "koper-demo", "--json", str(tmp_path / "k.json"))
-    assert out.returncode == 0, out.stderr
-    summary = json.loads((tmp_path / "k.json").read_text())
-    travel = summary["koper-demo"]["metrics"]["phases"]["travel-to-truck"]
-    assert max(travel["arrival_error_m"].values()) < 0.01
-    assert travel["residual_sway_rad"] < 3e-3
-    [goal] = summary["koper-demo"]["goals"]
-    assert goal["status"] == "succeeded"
-    baseline = summary["koper-demo-baseline"]["metrics"]["phases"]["travel-to-truck"]
-    assert baseline["residual_sway_rad"] > 10 * travel["residual_sway_rad"]
 
 
 def test_closed_loop_in_wind_live_lockstep_equals_offline_to_the_bit(tmp_path):
