@@ -69,7 +69,6 @@ from typing import cast
 
 import numpy as np
 import numpy.typing as npt
-from scipy.linalg import solve_continuous_are
 
 from crane_drive.pendulum import pendulum_step, rope_pull
 from crane_drive.sway_estimator import (
@@ -171,6 +170,11 @@ class SwayControlParams:
 
 def _lqr(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: float) -> np.ndarray:
     """Continuous LQR gain :math:`K = R^{-1} B^T P` of :math:`\\dot z = Az + Bu`."""
+    # Imported here: scipy.linalg takes 0.5 s to import and bringup loads this module only
+    # for the drive's parameter specs. GainSchedule designs every gain when it is made
+    # (with the bridge), so a running drive never waits for this import.
+    from scipy.linalg import solve_continuous_are
+
     p: npt.NDArray[np.float64] = solve_continuous_are(a, b, q, np.array([[r]]))
     return (b.T @ p / r).ravel()
 

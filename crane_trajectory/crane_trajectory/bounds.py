@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import math
 
-from scipy.optimize import brentq
-
 
 def impulse_bound(dv: float, total_mass: float, f_max: float) -> float:
     """Impulse bound :math:`(m_1+m_2)|\\Delta v| / F_{max}` [s]."""
@@ -49,6 +47,8 @@ def sway_free_bound(t_imp: float, omega: float) -> float:
 
     if g(t_imp) >= 0.0:
         return t_imp
+    from scipy.optimize import brentq  # imported when needed: see crane_trajectory.stage
+
     # g is continuous; g(t_imp + 2/omega) >= 0. Scan for the first sign change.
     hi_end = t_imp + 2.0 / omega
     n = 64

@@ -26,7 +26,6 @@ from dataclasses import dataclass
 from typing import Any, overload
 
 import numpy as np
-from scipy.optimize import brentq
 
 __all__ = ["HoistProfile", "choose_cruise", "plan_hoist", "scurve_duration"]
 
@@ -116,6 +115,8 @@ def choose_cruise(
     def rem_of(vel: float) -> float:
         return dist - _displacement(v0, vel, dur1)[0]
 
+    from scipy.optimize import brentq  # imported when needed: see crane_trajectory.stage
+
     # no-cruise roots between grid points (skip the jumps of T at dv = 0)
     sgn = np.sign(rem)
     for i in (sgn[:-1] * sgn[1:] < 0).nonzero()[0].tolist():
@@ -160,6 +161,8 @@ def stretch_cruise(
         return vel, max((dist - _displacement(v0, vel, dur1)[0]) / vel, 0.0)
     if excess(lo) < 0.0:
         lo = 1e-9
+    from scipy.optimize import brentq  # imported when needed: see crane_trajectory.stage
+
     scale = brentq(excess, lo, hi, xtol=1e-14, rtol=1e-13)
     v = vel * scale
     f, _ = _displacement(v0, v, dur1)

@@ -19,6 +19,7 @@ Semantics the action exposes:
 
 from __future__ import annotations
 
+import importlib
 import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, cast
@@ -137,6 +138,10 @@ class _PlainPlan:
 
 class TrajectoryStage:
     def __init__(self, config: TrajectoryConfig) -> None:
+        # The planner's root finder, scipy.optimize, is imported where it is called (0.9 s
+        # that bringup, which loads this package only for its parameter specs, would pay);
+        # loaded now so that the first goal of a running real-time loop does not wait for it.
+        importlib.import_module("scipy.optimize")
         self.config = config
         self.planner = Planner()
         self._pending: tuple[Any, Goal] | None = None
