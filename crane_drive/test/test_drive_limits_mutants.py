@@ -1,14 +1,16 @@
 """Gaps the mutation run (tools/mutation.py) found in the drive's cores: the stale-reference
 counter, the winch rate limit's lower bound, and the soft-limit guard with its own braking
-model."""
+model, and the force-mode latch's lookahead."""
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from crane_drive.arbitration import Arbiter, ArbiterParams, Reference, Source
+from crane_drive.bridge import BridgeParams, DriveBridge, DriveState
 from crane_drive.hoist import HoistParams
 from crane_drive.shaped_ramp import zv_shaper
 from crane_drive.soft_limits import (
@@ -18,6 +20,8 @@ from crane_drive.soft_limits import (
     max_speed_within,
     speed_caps,
 )
+from crane_drive.speed_loop import DriveMode
+from crane_sim.model import CraneParams
 
 
 def test_every_reference_stale_on_arrival_is_counted() -> None:
@@ -54,3 +58,43 @@ def test_guard_inverts_its_own_braking_model() -> None:
     free = SoftLimitGuard(p, 0.3, braking_model=lambda v: 0.0)
     assert free.allowed_speed(30.0, 1, shaper) == speed_caps(p, 30.0, 0.3, tc, lambda v: 0.0)[1]
     assert free.allowed_speed(30.0, 1, shaper) > 10.0
+
+
+def test_force_mode_latches_the_limit_stop_one_and_a_half_steps_ahead() -> None:
+    """Coasting at 2 m/s toward +37 m in force mode, an axis that follows the stop
+    reference exactly (x += v dt each step): the stop latches at the first step whose
+    position 1.5 control periods ahead leaves no more than the stop's distance d(v), and
+    the axis halts within the margin's edge (the lookahead covers the step of detection
+    delay and the half step a zero-order-held falling speed adds)."""
+    dt, speed = 0.01, 2.0
+    params = BridgeParams.from_crane(
+        CraneParams(rope_length=10.0),
+        trolley={"mode": DriveMode.FORCE, "force_max_n": 20_000.0},
+        control_period_s=dt,
+    )
+    bridge = DriveBridge(params)
+    lim = params.trolley_limits
+    x, v = 20.0, speed
+    xs, refs, latch = [], [], None
+    for k in range(3000):
+        t = k * dt
+        bridge.on_state(DriveState(t, trolley_position=x, trolley_velocity=v))
+        bridge.on_reference(Source.SHAPER, Reference(t))  # demand 0: coast
+        cmd = bridge.step(t)
+        xs.append(x)
+        refs.append(cmd.trolley_reference[0])
+        if latch is None and "trolley:soft_limit_max" in cmd.events:
+            latch = k
+        if latch is not None:
+            v = cmd.trolley_reference[0]
+            if v == 0.0:
+                break
+        x += v * dt
+    assert latch is not None and refs[-1] == 0.0
+    # the stop's distance: the shaped ramp's integral (trapezoid: exact to ~1e-6 m here)
+    d = float(np.trapezoid(refs[latch:], dx=dt))
+    assert d > braking_distance(speed, params.trolley.decel_max_m_s2, 0.0)  # the shaper adds v t_c
+    x_stop = lim.position_max_m - lim.margin_m - d  # where the stop must begin
+    ahead = 1.5 * dt * speed
+    assert xs[latch] + ahead >= x_stop > xs[latch - 1] + ahead
+    assert lim.position_max_m - lim.margin_m - 0.05 < x <= lim.position_max_m - lim.margin_m
