@@ -20,7 +20,7 @@ from crane_drive.soft_limits import (
     max_speed_within,
     speed_caps,
 )
-from crane_drive.speed_loop import DriveMode
+from crane_drive.speed_loop import AxisParams, DriveMode
 from crane_sim.model import CraneParams
 
 
@@ -98,3 +98,34 @@ def test_force_mode_latches_the_limit_stop_one_and_a_half_steps_ahead() -> None:
     ahead = 1.5 * dt * speed
     assert xs[latch] + ahead >= x_stop > xs[latch - 1] + ahead
     assert lim.position_max_m - lim.margin_m - 0.05 < x <= lim.position_max_m - lim.margin_m
+
+
+POSITIVE = (
+    "axis_mass_kg",
+    "force_max_n",
+    "force_rate_max_n_s",
+    "speed_max_m_s",
+    "decel_max_m_s2",
+    "tracking_time_s",
+)
+
+
+@pytest.mark.parametrize("name", POSITIVE)
+@pytest.mark.parametrize("bad", [0.0, -1.0, math.nan])
+def test_an_axis_limit_that_is_not_positive_is_refused(name: str, bad: float) -> None:
+    with pytest.raises(ValueError, match=rf"^{name}="):
+        AxisParams(**{name: bad})
+
+
+@pytest.mark.parametrize("name", ["payload_mass_kg", "kp_n_s_m", "ki_n_m"])
+def test_an_axis_gain_or_payload_may_be_zero_but_not_negative(name: str) -> None:
+    assert getattr(AxisParams(**{name: 0.0}), name) == 0.0
+    with pytest.raises(ValueError, match=rf"^{name}="):
+        AxisParams(**{name: -1.0})
+
+
+def test_only_the_force_rate_limit_may_be_infinite() -> None:
+    assert AxisParams(force_rate_max_n_s=math.inf).force_rate_max_n_s == math.inf
+    for name in set(POSITIVE) - {"force_rate_max_n_s"}:
+        with pytest.raises(ValueError, match=rf"^{name}="):
+            AxisParams(**{name: math.inf})
