@@ -4,6 +4,7 @@ the report against the lower bounds.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -76,9 +77,16 @@ def _taps(kind: str, rope: float, gravity: float) -> tuple[tuple[float, float], 
     frequency :math:`\\sqrt{g/L}` (a ZV's second impulse at the half period)."""
     if kind == "none":
         return ((1.0, 0.0),)
-    amplitudes, phases = shaper_phases(kind)
     scale = math.sqrt(rope / gravity)  # 1 / omega [s]
-    return tuple((float(a), float(p * scale)) for a, p in zip(amplitudes, phases, strict=True))
+    return tuple((a, p * scale) for a, p in _unit_taps(kind))
+
+
+@functools.cache
+def _unit_taps(kind: str) -> tuple[tuple[float, float], ...]:
+    """``(amplitude, phase [rad])`` of the undamped ``kind``: the table's numpy design costs
+    25 us, and a plan asks for its taps at every rope of its hoist profile."""
+    amplitudes, phases = shaper_phases(kind)
+    return tuple((float(a), float(p)) for a, p in zip(amplitudes, phases, strict=True))
 
 
 # ----------------------------------------------------------------------------- samples
