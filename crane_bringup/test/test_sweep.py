@@ -156,6 +156,64 @@ def test_two_workers_one_worker_and_a_resume_give_the_same_table(tmp_path, capsy
 
 
 @pytest.mark.slow  # a Dask LocalCluster of worker processes
+def test_a_worker_killed_mid_campaign_loses_no_case(tmp_path, capsys):
+    """SIGKILL one of the cluster's two worker processes once the first row is on disk: the
+    nanny starts a new one, the dead worker's cases run again, every row is there and the
+    metrics are those of an undisturbed one-worker run."""
+    import os
+    import signal
+    import threading
+
+    import pandas as pd
+    from distributed import Client, LocalCluster
+
+    from crane_bringup.supervisor import pid_alive
+
+    args = [
+        "paper-000",
+        *("--vary", "duration=10"),
+        *("--vary", "shaper.kind=zv,zvd,ei"),
+        *("--vary", "sim.rope_length_bias=-0.1,0.1"),
+        "--no-progress",
+    ]
+    killed, reference = tmp_path / "killed", tmp_path / "reference"
+    rows_at_kill: list[int] = []
+    stop = threading.Event()
+    with (
+        LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster,
+        Client(cluster) as client,
+    ):
+        victim = sorted(client.run(os.getpid).values())[0]
+
+        def kill_after_the_first_row() -> None:
+            cases = killed / "cases"
+            while not stop.wait(0.01):  # the condition: a finished row on disk
+                done = list(cases.glob("*.json")) if cases.is_dir() else []
+                if done:
+                    rows_at_kill.append(len(done))
+                    os.kill(victim, signal.SIGKILL)
+                    return
+
+        watcher = threading.Thread(target=kill_after_the_first_row)
+        watcher.start()
+        try:
+            code = main([*args, "--scheduler", cluster.scheduler_address, "--out", str(killed)])
+        finally:
+            stop.set()
+            watcher.join()
+        assert code == 0, capsys.readouterr().err
+        assert rows_at_kill and rows_at_kill[0] < 6  # killed while cases were still to run
+        assert not pid_alive(victim)
+        assert victim not in client.run(os.getpid).values()  # the nanny's new process
+    assert main([*args, "--workers", "1", "--out", str(reference)]) == 0
+    table = pd.read_parquet(killed / "results.parquet")
+    assert len(table) == 6 and not table["error"].astype(bool).any()
+    pd.testing.assert_frame_equal(_metrics(killed), _metrics(reference))
+
+
+@pytest.mark.slow  # a Dask LocalCluster of worker processes
 def test_report_redraws_the_summary_and_the_shaper_plot(tmp_path, capsys):
     out = tmp_path / "c"
     args = ["paper-000", "--vary", "duration=2", "--vary", "shaper.kind=none,zvd"]
