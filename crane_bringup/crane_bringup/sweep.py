@@ -20,11 +20,15 @@ or a ROS parameter some node declares (``crane.payload_mass``, ``sim.wind_gust_s
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import math
+import signal
 import subprocess
+import threading
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, replace
 from itertools import product
 from pathlib import Path
@@ -395,12 +399,13 @@ def _run_on_dask(base, todo, out, status, workers, scheduler, progress) -> None:
     if scheduler:
         client = Client(scheduler)
     else:
-        cluster = LocalCluster(
-            n_workers=workers or _cores(),
-            threads_per_worker=1,  # numpy in one thread per process: the cores are the unit
-            processes=True,
-            dashboard_address=None,
-        )
+        with _sigint_ignored():
+            cluster = LocalCluster(
+                n_workers=workers or _cores(),
+                threads_per_worker=1,  # numpy in one thread per process: the cores are the unit
+                processes=True,
+                dashboard_address=None,
+            )
         client = Client(cluster)
     client.run(_warm_up)  # every worker imports the cores before the clock of any case
     status.startup_s = time.perf_counter() - started
@@ -430,6 +435,26 @@ def _run_on_dask(base, todo, out, status, workers, scheduler, progress) -> None:
         if cluster is not None:
             cluster.close()
         status.finish_s = time.perf_counter() - closing
+
+
+@contextlib.contextmanager
+def _sigint_ignored() -> Iterator[None]:
+    """SIGINT ignored while the local cluster's processes start, so that they inherit it.
+
+    A terminal's Ctrl-C goes to the whole process group. The nannies and workers then each
+    raised KeyboardInterrupt and printed their tracebacks while this process was closing
+    them; now only this process sees it, keeps the finished rows and closes the cluster in
+    order. (An ignored signal stays ignored across exec; a nanny's restarted worker
+    inherits it from the nanny.)
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield  # signal handlers belong to the main thread; nothing to change elsewhere
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _warm_up() -> None:

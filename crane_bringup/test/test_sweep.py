@@ -214,6 +214,56 @@ def test_a_worker_killed_mid_campaign_loses_no_case(tmp_path, capsys):
 
 
 @pytest.mark.slow  # a Dask LocalCluster of worker processes
+def test_ctrl_c_keeps_the_finished_cases_and_resume_runs_only_the_rest(tmp_path):
+    """Ctrl-C as a terminal sends it (SIGINT to the whole process group) once the first row
+    is on disk: exit 130, the rows kept, no worker's traceback; --resume runs the rest and
+    leaves the finished rows as they were."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import pandas as pd
+
+    out = tmp_path / "c"
+    args = [
+        str(Path(sys.executable).parent / "crane-sweep"),
+        "paper-000",
+        *("--vary", "duration=10"),
+        *("--vary", "shaper.kind=zv,zvd,ei"),
+        *("--vary", "sim.rope_length_bias=-0.1,0.1"),
+        *("--workers", "2", "--no-progress", "--out", str(out)),
+    ]
+    proc = subprocess.Popen(
+        args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+    )
+    try:
+        while proc.poll() is None and not list((out / "cases").glob("*.json")):
+            try:
+                proc.wait(timeout=0.02)  # the condition: a finished row on disk
+            except subprocess.TimeoutExpired:
+                pass
+        os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    kept = {f.name: f.read_bytes() for f in (out / "cases").glob("*.json")}
+    assert proc.returncode == 130, err
+    assert f"interrupted; {len(kept)} of 6 cases on disk; --resume finishes" in err
+    assert "Traceback" not in err
+    assert 1 <= len(kept) < 6
+    done = subprocess.run([*args, "--resume"], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert f"ran {6 - len(kept)} cases ({len(kept)} were done already)" in done.stdout
+    for name, data in kept.items():
+        assert (out / "cases" / name).read_bytes() == data  # not run again
+    table = pd.read_parquet(out / "results.parquet")
+    assert len(table) == 6 and not table["error"].astype(bool).any()
+
+
+@pytest.mark.slow  # a Dask LocalCluster of worker processes
 def test_report_redraws_the_summary_and_the_shaper_plot(tmp_path, capsys):
     out = tmp_path / "c"
     args = ["paper-000", "--vary", "duration=2", "--vary", "shaper.kind=none,zvd"]
