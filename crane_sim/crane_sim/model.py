@@ -251,6 +251,10 @@ class CranePlant:
             fault=params.sensor_fault,
         )
         self._previous_output_step = -1  # internal step of the previous advance's start
+        # output() until the next advance: it is a function of the state, the inputs and the
+        # sensor (whose reading at one step is the same however often it is asked), and the
+        # node and the offline runner ask for it again after advance() has returned it.
+        self._output_now: PlantOutput | None = None
 
     # ----------------------------------------------------------------- properties
 
@@ -328,6 +332,7 @@ class CranePlant:
             raise ValueError(f"duration={duration!r} must be >= 0 s")
         self._inputs = (fx, fy, hr)
         self._previous_output_step = self._steps
+        self._output_now = None
         dt = self._params.dt
         self._target_time += dur
         # whole steps up to the requested time; the tolerance absorbs float round-off in the
@@ -429,11 +434,14 @@ class CranePlant:
 
         Accelerations are those of the current state under the inputs last applied.
         """
-        s = self._s
-        r = self._sensor.reading(
-            self._steps, self._previous_output_step, (s[IA], s[IB], s[IWA], s[IWB])
-        )
-        return self._output(r.sample, r.noise, r.status, r.age, 1.0 + self._params.rope_length_bias)
+        if self._output_now is None:
+            s = self._s
+            r = self._sensor.reading(
+                self._steps, self._previous_output_step, (s[IA], s[IB], s[IWA], s[IWB])
+            )
+            bias = 1.0 + self._params.rope_length_bias
+            self._output_now = self._output(r.sample, r.noise, r.status, r.age, bias)
+        return self._output_now
 
     def wind_force(self) -> tuple[float, float]:
         """The wind's force on the load over the last step, steady part plus gust,
