@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
-from crane_trajectory.laws import _T11_OPT_FRACTION, JerkLimitedShape, jerk_h, jerk_t12
+from crane_trajectory.laws import T11_OPT_FRACTION, JerkLimitedShape, jerk_h, jerk_t12
 
 if TYPE_CHECKING:
     from crane_trajectory.speed_change import SpeedChangeDesigner
@@ -31,7 +31,7 @@ def short_curves(designers: list[SpeedChangeDesigner]) -> None:
 
 
 def _curves(designers: list[SpeedChangeDesigner]) -> None:
-    lo_f = [_T11_OPT_FRACTION * math.sqrt(d.lam_shape) for d in designers]
+    lo_f = [T11_OPT_FRACTION * math.sqrt(d.lam_shape) for d in designers]
     t_full_f = [cast(JerkLimitedShape, d.full).t11 for d in designers]
     col = np.array(
         [

@@ -45,6 +45,12 @@ __all__ = [
     "jerk_h",
     "jerk_q",
     "jerk_t12",
+    # the design's building blocks that speed_change and duration_curve share
+    "T11_OPT_FRACTION",
+    "rate_terms",
+    "shape_for",
+    "short_gap",
+    "short_jerk",
 ]
 
 
@@ -322,11 +328,11 @@ def jerk_rate_factor(t11: float, t12: float, lam: float) -> float:
     return max(lam + a2, a2 + p, abs(a2 + p - lam), abs(2 * a2 + p - lam))
 
 
-def _shape_for(t11: float, lam_shape: float) -> JerkLimitedShape:
+def shape_for(t11: float, lam_shape: float) -> JerkLimitedShape:
     return JerkLimitedShape(t11, jerk_t12(t11, lam_shape))
 
 
-def _rate_terms(channels: tuple[Channel, ...]) -> tuple[tuple[float, float, float], ...]:
+def rate_terms(channels: tuple[Channel, ...]) -> tuple[tuple[float, float, float], ...]:
     """``(c/R, lambda)`` of every channel with a finite rate limit (hot-loop form)."""
     return tuple((ch.gain / ch.rate, ch.lam, 0.0) for ch in channels if math.isfinite(ch.rate))
 
@@ -378,7 +384,7 @@ def _unit_rate(
 
 # T_h = 2 t11 + t12(t11) is smallest at t11 = sqrt(18 lambda / 217) (d T_h / d t11 = 0 with
 # the corrected t12): a shorter t11 would be slower as well as steeper, so it is the floor.
-_T11_OPT_FRACTION = math.sqrt(18.0 / 217.0)
+T11_OPT_FRACTION = math.sqrt(18.0 / 217.0)
 
 
 def design_jerk_limited(
@@ -452,11 +458,11 @@ def design_jerk_limited(
     :math:`\ddot\varphi \ge 0`, on the second it is :math:`\le 0`), the smallest peak, and a
     :math:`t_{11}` that satisfies every rate.
     """
-    terms = _rate_terms(channels)
-    lo = _T11_OPT_FRACTION * math.sqrt(lam_shape)
+    terms = rate_terms(channels)
+    lo = T11_OPT_FRACTION * math.sqrt(lam_shape)
     w_lo = _unit_rate(lo, lam_shape, terms)[0]
     if peak * w_lo <= 1.0:
-        return _shape_for(lo, lam_shape)
+        return shape_for(lo, lam_shape)
 
     # the required rate peak * rho / (2h) falls monotonically with t11
     def fun(t: float) -> tuple[float, float]:
@@ -466,7 +472,7 @@ def design_jerk_limited(
     t11 = bracket_root(
         fun, lo, math.sqrt(lam_shape), 1.0 - peak * w_lo, _full_guess(peak, lam_shape, terms)
     )
-    return _shape_for(t11, lam_shape)
+    return shape_for(t11, lam_shape)
 
 
 def _full_guess(
@@ -484,7 +490,7 @@ def _full_guess(
 
 
 def _guess_curve() -> tuple[list[float], list[float]]:
-    tau = np.geomspace(_T11_OPT_FRACTION, 64.0, 256)
+    tau = np.geomspace(T11_OPT_FRACTION, 64.0, 256)
     h = jerk_h(tau, jerk_t12(tau, 1.0, np))
     g = np.minimum.accumulate((1.0 + 0.5 * tau * tau) / h)  # decreasing in tau
     return g[::-1].tolist(), tau[::-1].tolist()  # increasing g, for the interpolation
@@ -493,7 +499,7 @@ def _guess_curve() -> tuple[list[float], list[float]]:
 _GUESS_G, _GUESS_TAU = _guess_curve()
 
 
-def _short_gap(
+def short_gap(
     dv: float,
     lam_shape: float,
     gravity: float,
@@ -513,7 +519,7 @@ def _short_gap(
     return gap
 
 
-def _short_jerk(
+def short_jerk(
     dv: float,
     lam_shape: float,
     gravity: float,
@@ -525,14 +531,14 @@ def _short_jerk(
 
     ``t11_guess`` only speeds up the root; the result does not depend on it.
     """
-    gap = _short_gap(dv, lam_shape, gravity, peak_max, _rate_terms(channels))
-    lo = _T11_OPT_FRACTION * math.sqrt(lam_shape)
+    gap = short_gap(dv, lam_shape, gravity, peak_max, rate_terms(channels))
+    lo = T11_OPT_FRACTION * math.sqrt(lam_shape)
     g_lo = gap(lo)[0]
     if g_lo >= 0.0:  # even the fastest shape needs less than peak_max: amplitude-scale it
-        sh = _shape_for(lo, lam_shape)
+        sh = shape_for(lo, lam_shape)
         return sh, dv / (gravity * sh.duration)
     t11 = bracket_root(gap, lo, math.sqrt(lam_shape), g_lo, t11_guess)
-    sh = _shape_for(t11, lam_shape)
+    sh = shape_for(t11, lam_shape)
     return sh, dv / (gravity * sh.duration)
 
 

@@ -16,12 +16,12 @@ from crane_trajectory.laws import (
     Channel,
     JerkLimitedShape,
     RiseShape,
-    _rate_terms,
-    _shape_for,
-    _short_gap,
-    _short_jerk,
     design_harmonic,
     design_jerk_limited,
+    rate_terms,
+    shape_for,
+    short_gap,
+    short_jerk,
 )
 from crane_trajectory.roots import increasing_root, interp_one
 
@@ -210,12 +210,12 @@ def design_speed_change(
     if law != "jerk_limited":
         raise ValueError(f"law={law!r} must be one of {LAWS}")
     if dv == 0.0:
-        return SpeedChangeDesign(_shape_for(math.sqrt(lam_shape), lam_shape), 0.0, 0.0)
+        return SpeedChangeDesign(shape_for(math.sqrt(lam_shape), lam_shape), 0.0, 0.0)
     shape = design_jerk_limited(peak_max, lam_shape, channels)
     full = gravity * peak_max * shape.duration
     if dv >= full:
         return SpeedChangeDesign(shape, peak_max, dv / (gravity * peak_max) - shape.duration)
-    shape, peak = _short_jerk(dv, lam_shape, gravity, peak_max, channels)
+    shape, peak = short_jerk(dv, lam_shape, gravity, peak_max, channels)
     return SpeedChangeDesign(shape, peak, 0.0)
 
 
@@ -249,7 +249,7 @@ class SpeedChangeDesigner:
             else design_harmonic(lam_shape)
         )
         self.dv_full = gravity * peak_max * self.full.duration
-        self._terms = _rate_terms(channels)
+        self._terms = rate_terms(channels)
         self._curve: tuple[np.ndarray, np.ndarray] | None = None
         # the same curve as plain lists (dv, duration, t11) for the scalar paths
         self._curve_lists: tuple[list[float], list[float], list[float]] | None = None
@@ -265,17 +265,17 @@ class SpeedChangeDesigner:
         if self._terms:
             # The sampled curve (dv at t11 = lo first, dv_full last) gives a close start for
             # the (exact) root and, away from its ends, the bracket [lo, full t11]: the same
-            # root as _short_jerk, without evaluating the bracket ends.
+            # root as short_jerk, without evaluating the bracket ends.
             dvs, _, t11s = self._lists()
             if dvs[1] * (1.0 + 1e-9) < dv < self.dv_full * (1.0 - 1e-9):
                 lam = self.lam_shape
-                gap = _short_gap(dv, lam, g, pk, self._terms)
+                gap = short_gap(dv, lam, g, pk, self._terms)
                 t11 = increasing_root(
                     gap, t11s[1], cast(JerkLimitedShape, self.full).t11, interp_one(dv, dvs, t11s)
                 )
-                shape = _shape_for(t11, lam)
+                shape = shape_for(t11, lam)
                 return SpeedChangeDesign(shape, dv / (g * shape.duration), 0.0)
-        shape, peak = _short_jerk(dv, self.lam_shape, g, pk, self.channels)
+        shape, peak = short_jerk(dv, self.lam_shape, g, pk, self.channels)
         return SpeedChangeDesign(shape, peak, 0.0)
 
     def duration_at(self, dv: float) -> float:
