@@ -6,14 +6,17 @@
 Each control step k does in one loop what the lockstep graph does across processes: the
 plant's output at t_k, the scenario's actions due at t_k (joystick, goals, cancels), the
 shaper stage, the trajectory stage, the drive bridge, and the plant integrated to t_{k+1}
-with the force of step k. The cores are configured from the same params files, resolved as
-the nodes resolve them, and the bag holds the same topics with the same stamps, so
-``crane-bag report`` reads either and the metrics agree with a live lockstep run.
+with the force of step k, through the plant node's own stage (``crane_sim.stage``, in its
+offline clock mode: the node's force check, drive-loss path and step). The cores are
+configured from the same params files, resolved as the nodes resolve them, and the bag
+holds the same topics with the same stamps, so ``crane-bag report`` reads either and the
+metrics agree with a live lockstep run.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 import time
@@ -35,7 +38,7 @@ from crane_bringup.scenario import (
     TimelineCursor,
     dump,
 )
-from crane_common.stamps import NS_PER_S, seconds_to_ns
+from crane_common.stamps import NS_PER_S
 
 
 def _stamp(msg, ns: int):
@@ -67,6 +70,7 @@ def run_offline(
     from rclpy.serialization import serialize_message
     from rosgraph_msgs.msg import Clock
 
+    from crane_common.crane import CraneDescription
     from crane_drive.arbitration import Reference as DriveReference
     from crane_drive.arbitration import Source
     from crane_drive.bridge import DriveBridge, DriveState, SwayReading
@@ -83,6 +87,7 @@ def run_offline(
     from crane_sim.config import initial_state
     from crane_sim.messages import output_messages, true_sway_message
     from crane_sim.model import CranePlant
+    from crane_sim.stage import Force, PlantConfig, PlantStage
     from crane_trajectory.config import build_config as trajectory_config
     from crane_trajectory.stage import Goal, StepState, TrajectoryStage
 
@@ -90,11 +95,19 @@ def run_offline(
     values = {name: graph.resolve_values(node, files) for name, node in nodes.items()}
     pv = values["plant"]
     plant = CranePlant(plant_params(pv), **initial_state(pv))
+    # The plant node's stage: lockstep with every force at once (no wall clock), never
+    # holding (this loop ends the run).
+    stage = PlantStage(
+        plant,
+        CraneDescription.from_parameters(pv),
+        dataclasses.replace(
+            PlantConfig.from_values(pv), clock_mode="offline", paused=False, pause_at_s=0.0
+        ),
+    )
     out = plant.output()
     shaper = ShaperStage(shaper_config(values["shaper"]), out.rope_length)
     trajectory = TrajectoryStage(trajectory_config(values["trajectory"]))
     bridge = DriveBridge(drive_params(values["drive"]))
-    dt = 1.0 / pv["publish_rate"]
     bag = BagWriter(record) if record is not None else None
     if bag is not None:
         bag.set_metadata("crane.scenario", dump(scenario))
@@ -121,21 +134,18 @@ def run_offline(
     log_t, log_x, log_v, log_y, log_rope = (log[k] for k in ("t", "x", "v", "y", "rope"))
     log_ax, log_ay, log_ft, log_fg = (log[k] for k in ("ax", "ay", "ft", "fg"))
     started = perf()
+    step = stage.start(0.0)  # the plant's output at t_0, and its exact sway
+    split["plant"] += perf() - started
     for k in range(scenario.steps + 1):
-        if timing is not None:
-            t0 = perf()
-        out = plant.output()
+        out = step.output
         # Time as the nodes see it: the plant node's stamp (its time to the nanosecond),
         # back in seconds. k * dt differs from it in the last bit now and then, and the
         # bridge's rate limits and ramps would carry that difference on.
-        ns = seconds_to_ns(out.time)
+        ns = step.stamp_ns
         t = ns / NS_PER_S
         # The exact sway (what true_output holds, "+ 0.0" as its zero noise is added there)
         # without true_output's accelerations, which only the trace needs.
-        true_sway = plant.true_sway()
-        if timing is not None:
-            t1 = perf()
-            split["plant"] += t1 - t0
+        true_sway = step.true_sway
         if recording:
             clock = Clock()
             clock.clock.sec, clock.clock.nanosec = divmod(ns, 1_000_000_000)
@@ -298,7 +308,10 @@ def run_offline(
         if k < scenario.steps:
             if timing is not None:
                 t6 = perf()
-            plant.advance(cmd.trolley_force_n, cmd.gantry_force_n, cmd.hoist_rate_m_s, dt)
+            # The force answers step k: the plant integrates to t_{k+1} and gives its output.
+            step = stage.answer(
+                Force(cmd.trolley_force_n, cmd.gantry_force_n, cmd.hoist_rate_m_s, ns)
+            )
             if timing is not None:
                 split["plant"] += perf() - t6
     if timing is not None:
