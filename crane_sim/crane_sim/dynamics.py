@@ -507,6 +507,25 @@ def state_derivative(
     ``wind_x``/``wind_y`` default to the steady wind of ``params``.
     """
     s = [float(v) for v in state]
+    *acc, rope_acc = motion_accelerations(
+        params, s, trolley_force, gantry_force, hoist_rate, wind_x, wind_y
+    )
+    return np.array([s[IVX], s[IVY], s[IWA], s[IWB], s[ILD], *acc, rope_acc])
+
+
+def motion_accelerations(
+    params: CraneParams,
+    s: Sequence[float],
+    trolley_force: float,
+    gantry_force: float,
+    hoist_rate: float,
+    wind_x: float | None = None,
+    wind_y: float | None = None,
+) -> tuple[float, float, float, float, float]:
+    """``(x_acc, y_acc, alpha_acc, beta_acc, rope_acc)`` at the state ``s`` (floats):
+    :func:`accelerations` under the winch's :func:`hoist_acceleration`, with ``params``'
+    constants. The plant's outputs take their accelerations from here.
+    """
     limits = (params.rope_min, params.rope_max) if params.rope_limits else (None, None)
     rope_acc = hoist_acceleration(
         s[IL],
@@ -518,7 +537,7 @@ def state_derivative(
         rope_min=limits[0],
         rope_max=limits[1],
     )
-    acc = accelerations(
+    x_acc, y_acc, alpha_acc, beta_acc = accelerations(
         s[IVX],
         s[IVY],
         s[IA],
@@ -540,7 +559,7 @@ def state_derivative(
         wind_x=params.wind_force if wind_x is None else wind_x,
         wind_y=params.wind_force_y if wind_y is None else wind_y,
     )
-    return np.array([s[IVX], s[IVY], s[IWA], s[IWB], s[ILD], *acc, rope_acc])
+    return x_acc, y_acc, alpha_acc, beta_acc, rope_acc
 
 
 # ---------------------------------------------------------- paper 000 planar models

@@ -382,40 +382,16 @@ class CranePlant:
 
     def _accelerations(self) -> tuple[float, float]:
         """Trolley and gantry accelerations at the current state and inputs [m/s^2]."""
-        # dynamics.state_derivative's two terms, without its copy of the state and its array
-        # of all thirteen derivatives (a fifth of a control step's cost before): same calls,
-        # same floats.
-        p, s = self._params, self._s
+        # Not through dynamics.state_derivative: its copy of the state and its array of all
+        # thirteen derivatives were a fifth of a control step's cost. Same calls, same floats.
+        p = self._params
         fx, fy, hr = self._inputs
-        rope_acc = dynamics.hoist_acceleration(
-            s[IL],
-            s[ILD],
-            hr,
-            max_rate=p.hoist_max_rate,
-            max_accel=p.hoist_max_accel,
-            time_constant=p.hoist_time_constant,
-            rope_min=p.rope_min if p.rope_limits else None,
-            rope_max=p.rope_max if p.rope_limits else None,
-        )
-        x_acc, y_acc, _, _ = dynamics.accelerations(
-            s[IVX],
-            s[IVY],
-            s[IA],
-            s[IB],
-            s[IWA],
-            s[IWB],
-            s[IL],
-            s[ILD],
-            rope_acc,
+        x_acc, y_acc, _, _, _ = dynamics.motion_accelerations(
+            p,
+            self._s,
             fx,
             fy,
-            trolley_mass=p.trolley_mass,
-            gantry_mass=p.gantry_mass,
-            payload_mass=p.payload_mass,
-            gravity=p.gravity,
-            trolley_friction=p.trolley_friction,
-            gantry_friction=p.gantry_friction,
-            damping_ratio=p.sway_damping_ratio,
+            hr,
             wind_x=p.wind_force + self._gust_now[0],
             wind_y=p.wind_force_y + self._gust_now[1],
         )
