@@ -1,12 +1,15 @@
-"""Gaps the mutation run (tools/mutation.py) found in the plant model: a refused input is
-named in the refusal (test_plant checks only that it is refused)."""
+"""Gaps the mutation run (tools/mutation.py) found in the plant model: a refused input or
+start value is named in the refusal (test_plant checks only that it is refused), and the
+linearized planar model has no other test."""
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
+from crane_sim.dynamics import N_STATE, linearized_planar_rhs
 from crane_sim.model import CraneParams, CranePlant
 
 ARGS = ("trolley_force", "gantry_force", "hoist_rate", "duration")
@@ -21,3 +24,45 @@ def test_a_non_finite_input_is_named_in_the_refusal(index: int, bad: float) -> N
     with pytest.raises(ValueError, match=rf"^{ARGS[index]}=.* must be finite$"):
         plant.advance(*args)
     assert plant.time == 0.0  # nothing was integrated
+
+
+START = (
+    "rope_length",
+    "trolley_rate",
+    "gantry_rate",
+    "trolley_position",
+    "gantry_position",
+    "trolley_velocity",
+    "gantry_velocity",
+    "rope_rate",
+)
+
+
+@pytest.mark.parametrize("name", START)
+def test_a_non_finite_start_is_named_in_the_refusal(name: str) -> None:
+    with pytest.raises(ValueError, match=rf"^{name}=nan must be finite$"):
+        CranePlant(CraneParams(), **{name: math.nan})
+
+
+def test_from_state_refuses_a_state_that_is_not_finite_or_of_the_wrong_length() -> None:
+    good = CranePlant(CraneParams(), trolley_angle=0.05).state
+    assert len(good) == N_STATE
+    for bad in ([*good[:-1], math.nan], list(good[:-1])):
+        with pytest.raises(ValueError, match=rf"^state must be {N_STATE} finite numbers, got "):
+            CranePlant.from_state(CraneParams(), bad)
+    np.testing.assert_array_equal(CranePlant.from_state(CraneParams(), good).state, good)
+
+
+def test_linearized_planar_rhs_is_paper_000_eqs_13_14() -> None:
+    """theta'' = -[(M + m) g theta / (M l) + F / (M l)], x'' = m g theta / M + F / M."""
+    big_m, m, g, el = 25_000.0, 30_000.0, 9.81, 12.0
+    for state, force in (((1.0, 0.5, 0.02, -0.01), 3_000.0), ((0.0, -1.0, -0.04, 0.03), -500.0)):
+        x, v, th, om = state
+        expected = (
+            v,
+            m * g * th / big_m + force / big_m,
+            om,
+            -((big_m + m) * g * th / (big_m * el) + force / (big_m * el)),
+        )
+        got = linearized_planar_rhs(state, force, big_m, m, g, el)
+        np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-15)
