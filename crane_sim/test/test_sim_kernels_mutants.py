@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import pytest
 
+from crane_sim.dynamics import ROPE_SNAP
 from crane_sim.model import CraneParams, CranePlant
 
 DT = 0.01
@@ -43,3 +44,13 @@ def test_every_new_contact_with_a_rope_limit_is_counted() -> None:
         out = _hoist(plant, 1.0, 2.0)  # away from it again
         assert out.rope_length > p.rope_min + 0.5
         assert plant.rope_limit_stops == contact  # leaving is not a contact
+
+
+def test_a_rope_within_the_snap_distance_of_its_limit_is_put_on_it() -> None:
+    """The winch's braking approach to a limit is asymptotic, so a rope closer than
+    ROPE_SNAP that is not moving away is stopped exactly on the limit (a contact)."""
+    for rate in (0.0, -0.5):  # at rest, or hoisting up into rope_min
+        plant = CranePlant(CraneParams(rope_limits=True, rope_length=2.0 + 0.5 * ROPE_SNAP))
+        out = plant.advance(0.0, 0.0, rate, DT)
+        assert (out.rope_length, out.rope_rate) == (2.0, 0.0)
+        assert plant.rope_limit_stops == 1
