@@ -556,6 +556,47 @@ def _compile_step(
     return _exec(src, spec.name, namespace), params, src
 
 
+def _inline_stages(lines: list[str], spec: _Spec) -> list[str]:
+    """The RK4 lines with each stage's ``k.., = f(...)`` replaced by ``f``'s body.
+
+    ``f`` is straight-line code (the flags are folded, :func:`_prepare`): stage ``i`` binds
+    each argument to its stage value (``vx__s2 = vx_2``), runs the body with its own names
+    suffixed ``__s2`` and assigns the returned accelerations to ``k2_..``. The floats are
+    those of the call; the loop saves four Python calls a step (about a fifth of the
+    scalar plant's time at a 10 ms control step).
+    """
+    fdef = ast.parse(spec.fn_src).body[0]
+    assert isinstance(fdef, ast.FunctionDef)
+    params = [a.arg for a in fdef.args.args]
+    *body, ret = fdef.body
+    assert isinstance(ret, ast.Return) and isinstance(ret.value, ast.Tuple)
+    local = set(params).union(*(_names(b, ast.Store) for b in body))
+    out: list[str] = []
+    for line in lines:
+        call = ast.parse(line).body[0]
+        if not (
+            isinstance(call, ast.Assign)
+            and isinstance(call.value, ast.Call)
+            and isinstance(call.value.func, ast.Name)
+            and call.value.func.id == "f"
+        ):
+            out.append(line)
+            continue
+        [target] = call.targets
+        assert isinstance(target, ast.Tuple)
+        stage = target.elts[0].id.split("_", 1)[0]  # type: ignore[attr-defined]  # "k2"
+        suffix = f"__s{stage[1:]}"
+        rename = _Rename({n: n + suffix for n in local})
+        for name, value in zip(params, call.value.args, strict=True):
+            out.append(f"{name}{suffix} = {ast.unparse(value)}")
+        for stmt in body:
+            out.append(ast.unparse(rename.visit(ast.parse(ast.unparse(stmt)).body[0])))
+        for k, value in zip(target.elts, ret.value.elts, strict=True):
+            fresh = ast.parse(ast.unparse(value), mode="eval").body  # visit() edits in place
+            out.append(f"{ast.unparse(k)} = {ast.unparse(rename.visit(fresh))}")
+    return out
+
+
 def _compile_loop(
     spec: _Spec,
     state: Sequence[str],
@@ -566,7 +607,7 @@ def _compile_loop(
     namespace: Mapping[str, Any],
 ) -> tuple[Callable[..., Any], tuple[str, ...], str]:
     at_step = [f"{g}_i" for g in gusts]
-    lines = _rk4_source(spec.pos, spec.vel, spec.args, at_step)[:-1]  # no return
+    lines = _inline_stages(_rk4_source(spec.pos, spec.vel, spec.args, at_step)[:-1], spec)
     guard_names = _names(ast.parse(guard), ast.Load) - set(state) - {"contact"}
     params = tuple(
         dict.fromkeys(
@@ -588,7 +629,6 @@ def _compile_loop(
             f"def factory({', '.join(params)}):",
             f"    def bind({', '.join(per_call)}):",
             *(f"        {n} = {s}" for n, s in spec.hoisted),
-            textwrap.indent(spec.fn_src, "        "),
             "        def run(n, s, record, cnt, gust_x, gust_y):",
             "            contact = cnt.in_contact",
             f"            {st} = s",
