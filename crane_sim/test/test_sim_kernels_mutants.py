@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import pytest
 
+from crane_sim import kernels
 from crane_sim.dynamics import ROPE_SNAP
 from crane_sim.model import CraneParams, CranePlant
 
@@ -48,7 +49,13 @@ def test_every_new_contact_with_a_rope_limit_is_counted() -> None:
 
 def test_a_rope_within_the_snap_distance_of_its_limit_is_put_on_it() -> None:
     """The winch's braking approach to a limit is asymptotic, so a rope closer than
-    ROPE_SNAP that is not moving away is stopped exactly on the limit (a contact)."""
+    ROPE_SNAP that is not moving away is stopped exactly on the limit (a contact).
+
+    The kernels' binders are cached per crane (kernels._binder): emptied first, so the
+    limits' constants (kernels._plant_values) are computed in this test, not taken from
+    whichever test (or mutmut's stats run, in the process it forks mutants from) built
+    this crane first."""
+    kernels._binder.cache_clear()
     for rate in (0.0, -0.5):  # at rest, or hoisting up into rope_min
         plant = CranePlant(CraneParams(rope_limits=True, rope_length=2.0 + 0.5 * ROPE_SNAP))
         out = plant.advance(0.0, 0.0, rate, DT)
