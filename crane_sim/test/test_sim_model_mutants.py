@@ -66,3 +66,15 @@ def test_linearized_planar_rhs_is_paper_000_eqs_13_14() -> None:
         )
         got = linearized_planar_rhs(state, force, big_m, m, g, el)
         np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-15)
+
+
+def test_the_rope_length_bias_scales_the_reported_rope_rate_too() -> None:
+    """rope_length_bias is a miscalibrated rope encoder: length and rate read (1 + bias)
+    times the truth (test_sensor checks the length)."""
+    plant = CranePlant(CraneParams(rope_length_bias=0.1, rope_length=10.0))
+    for _ in range(50):
+        out = plant.advance(0.0, 0.0, 1.0, 0.01)  # lowering
+    truth = plant.true_output()
+    assert truth.rope_rate > 0.3
+    assert out.rope_rate == pytest.approx(1.1 * truth.rope_rate, rel=1e-12)
+    assert out.rope_length == pytest.approx(1.1 * truth.rope_length, rel=1e-12)
