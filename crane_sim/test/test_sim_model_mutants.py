@@ -11,6 +11,7 @@ import pytest
 
 from crane_sim.dynamics import N_STATE, linearized_planar_rhs
 from crane_sim.model import CraneParams, CranePlant
+from crane_sim.params import FIELD_SPECS
 
 ARGS = ("trolley_force", "gantry_force", "hoist_rate", "duration")
 
@@ -78,3 +79,19 @@ def test_the_rope_length_bias_scales_the_reported_rope_rate_too() -> None:
     assert truth.rope_rate > 0.3
     assert out.rope_rate == pytest.approx(1.1 * truth.rope_rate, rel=1e-12)
     assert out.rope_length == pytest.approx(1.1 * truth.rope_length, rel=1e-12)
+
+
+def test_range_texts_use_interval_brackets_and_dimensionless_fields_carry_no_unit() -> None:
+    """The refusals show the allowed range in interval notation: '[' / ']' for a closed
+    bound, '(' / ')' for an open one; a dimensionless field's unit "1" is left out."""
+    closed = FIELD_SPECS["sensor_angle_noise"]  # [0, 1] rad
+    assert (closed.low_open, closed.high_open, closed.unit) == (False, False, "rad")
+    assert closed.range_text().endswith("[0, 1] rad")
+    half_open = FIELD_SPECS["gravity"]  # (0, 100] m/s^2
+    assert half_open.low_open and not half_open.high_open
+    assert half_open.range_text().endswith("(0, 100] m/s^2")
+    bias = FIELD_SPECS["rope_length_bias"]
+    assert bias.unit == "1"
+    reason = bias.check("rope_length_bias", 0.7)
+    assert reason is not None and reason.endswith("allowed range [-0.5, 0.5]")
+    assert bias.range_text().endswith("[-0.5, 0.5]")
