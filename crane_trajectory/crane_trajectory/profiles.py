@@ -265,12 +265,49 @@ class HoistProfile:
         x = x0 + v0 * u + a0 * u * u / 2 + j * u**3 / 6
         v = v0 + a0 * u + j * u * u / 2
         a = a0 + j * u
+        # The samples can miss a turn between them (on a reversing rope the highest point
+        # by about a centimetre): the length's and the rate's extremes inside a piece are
+        # added where the rate, or the acceleration, is zero.
+        turn_x, turn_v = self._turns()
         return (
-            min(float(x.min()), float(self.length.min()), fin),
-            max(float(x.max()), float(self.length.max()), fin),
-            max(float(np.abs(v).max()), float(np.abs(self.rate).max())),
+            min(float(x.min()), float(self.length.min()), fin, *turn_x),
+            max(float(x.max()), float(self.length.max()), fin, *turn_x),
+            max(float(np.abs(v).max()), float(np.abs(self.rate).max()), *map(abs, turn_v)),
             max(float(np.abs(a).max()), float(np.abs(self.accel).max())),
         )
+
+    def _turns(self) -> tuple[list[float], list[float]]:
+        """The length where the rate is zero, and the rate where the acceleration is zero,
+        strictly inside a piece (the piece's cubic, quadratic and linear laws)."""
+        lengths: list[float] = []
+        rates: list[float] = []
+        ends = self.breaks()[1:].tolist()
+        for x0, v0, a0, j, s0, end in zip(
+            self.length.tolist(),
+            self.rate.tolist(),
+            self.accel.tolist(),
+            self.jerk.tolist(),
+            self.starts.tolist(),
+            ends,
+            strict=True,
+        ):
+            span = end - s0
+            if j != 0.0:
+                disc = a0 * a0 - 2.0 * j * v0  # v0 + a0 u + j u^2 / 2 = 0
+                roots = (
+                    []
+                    if disc < 0.0
+                    else [(-a0 + r) / j for r in (-math.sqrt(disc), math.sqrt(disc))]
+                )
+                u_peak = -a0 / j
+                if 0.0 < u_peak < span:
+                    rates.append(v0 + a0 * u_peak + j * u_peak * u_peak / 2)
+            else:
+                roots = [-v0 / a0] if a0 != 0.0 else []
+            for u in roots:
+                if 0.0 < u < span:
+                    lengths.append(x0 + v0 * u + a0 * u * u / 2 + j * u**3 / 6)
+        return lengths, rates
 
 
 _INTERIOR = np.arange(1.0, 8.0)  # interior samples of np.linspace(s, e, 9), in steps

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from crane_common.shapers import sway_frequency
-from crane_trajectory import AxisState, MoveInput, Planner, Result, exact
+from crane_trajectory import AxisState, HoistLimits, MoveInput, Planner, Result, exact
 from crane_trajectory import planner as planner_mod
 from crane_trajectory.bounds import sway_free_bound
 from crane_trajectory.laws import (
@@ -255,20 +255,43 @@ def test_a_two_axis_move_whose_force_rate_the_verification_corrects() -> None:
 
 def test_the_envelope_of_a_hoist_profile_that_reverses() -> None:
     """Lengthening at 1.5 m/s with a target 10 m shorter: the rope runs on, turns and
-    comes back, so the envelope samples the pieces (the reversal is inside one)."""
+    comes back, so the envelope is not at a piece boundary (the reversal is inside one)."""
     hoist = plan_hoist(20.0, 1.5, 10.0, 1.8, 0.8, 1.6)
     l_min, l_max, rate_max, acc_max = hoist.envelope()
     edges = hoist.breaks()
     t = np.concatenate([np.linspace(a, b, 9) for a, b in zip(edges[:-1], edges[1:], strict=True)])
     x, v, a, _ = hoist.evaluate(t)
-    assert (l_min, l_max) == pytest.approx((x.min(), x.max()), rel=1e-12)
+    # nine samples a piece find the turn 1.4 cm low; the envelope has the turn itself
+    assert x.max() + 0.01 < l_max
     assert (rate_max, acc_max) == pytest.approx((np.abs(v).max(), np.abs(a).max()), rel=1e-12)
-    # against a dense sampling: the turn above the start (9 samples a piece find it to
-    # within a few cm, from below), the target below
-    xd = hoist.evaluate(np.linspace(0.0, hoist.duration, 20_001))[0]
-    assert l_max > 20.5 and xd.max() - 0.05 < l_max <= xd.max()
+    # against a dense sampling: the turn above the start, from below and to its resolution
+    # (the rate is zero there, so a sample 0.3 ms off is 1e-8 m low), the target below
+    td = np.linspace(0.0, hoist.duration, 200_001)
+    xd, vd, _, _ = hoist.evaluate(td)
+    assert l_max > 20.5 and xd.max() <= l_max < xd.max() + 1e-6
+    k = int(np.argmax(xd))
+    assert vd[k - 1] > 0.0 > vd[k + 1]  # the rope turns there
     assert l_min == pytest.approx(10.0, abs=1e-9)
     assert rate_max == pytest.approx(1.8, rel=1e-9) and acc_max == pytest.approx(0.8, rel=1e-9)
+
+
+def test_a_reversing_rope_that_turns_past_its_limit_is_refused() -> None:
+    """The turn of a reversing rope is inside a piece: a turn 1 cm past the limit, which
+    nine samples a piece saw 0.4 cm short of it, is refused."""
+    hoist = plan_hoist(20.0, 1.5, 10.0, 1.8, 0.8, 1.6)
+    top = float(hoist.evaluate(np.linspace(0.0, hoist.duration, 200_001))[0].max())
+    limits = HoistLimits(max_rate=1.8, max_accel=0.8, max_jerk=1.6, max_length=top - 0.01)
+    inp = MoveInput(rope_length=20.0, rope_rate=1.5, rope_target=10.0, hoist_limits=limits)
+    calc = Planner().calculate(inp)
+    assert calc.result is Result.ErrorTrajectoryOutsideLimits
+    assert f"[10.000, {top:.3f}] m" in calc.reason
+    ok = MoveInput(
+        rope_length=20.0,
+        rope_rate=1.5,
+        rope_target=10.0,
+        hoist_limits=HoistLimits(max_rate=1.8, max_accel=0.8, max_jerk=1.6, max_length=top + 0.01),
+    )
+    assert Planner().calculate(ok).result is Result.Finished
 
 
 def test_a_rope_that_would_overrun_its_limit_is_refused_with_the_range() -> None:
