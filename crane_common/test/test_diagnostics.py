@@ -51,3 +51,11 @@ def test_a_count_warns_only_while_it_recently_went_up():
     assert r.update(3, 14.9)
     assert not r.update(3, 15.1)  # no new count for the window: clear
     assert r.update(4, 20.0)  # a new one warns again
+
+
+def test_the_cores_levels_are_the_message_levels():
+    """crane_common.levels (the cores', plain ints) against diagnostic_msgs' own constants."""
+    from crane_common import levels
+
+    for name in ("OK", "WARN", "ERROR", "STALE"):
+        assert level_byte(getattr(levels, name)) == getattr(DiagnosticStatus, name), name

@@ -52,6 +52,9 @@ from dataclasses import dataclass, field, fields
 from typing import Any
 
 # the one reference type (crane_common.reference), re-exported for the drive's users
+from crane_common.levels import ERROR as DIAG_ERROR  # diagnostic levels, by these names
+from crane_common.levels import OK as DIAG_OK
+from crane_common.levels import WARN as DIAG_WARN
 from crane_common.reference import Reference as Reference
 from crane_common.validation import check_range, replace_checked
 
@@ -79,10 +82,6 @@ class StopReason(enum.StrEnum):
     NONE = ""
     NO_REFERENCE = "no_reference"
     NO_STATE = "no_state"
-
-
-#: diagnostic_msgs/DiagnosticStatus levels
-DIAG_OK, DIAG_WARN, DIAG_ERROR = 0, 1, 2
 
 
 @dataclass(frozen=True)

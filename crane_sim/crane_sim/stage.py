@@ -41,6 +41,9 @@ from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
 from crane_common.crane import CraneDescription
+from crane_common.levels import ERROR as ERROR  # re-exported with OK and WARN
+from crane_common.levels import OK as OK
+from crane_common.levels import WARN as WARN
 from crane_common.lockstep import RESEND_AFTER_S, StepBarrier
 from crane_common.stamps import seconds_to_ns
 from crane_sim.config import force_rejection
@@ -52,9 +55,6 @@ FREE_RUN_FACTOR = 4.0
 
 # how simulated time advances; the node's clock_mode is one of the first two
 CLOCK_MODES = ("lockstep", "real_time", "offline")
-
-# diagnostic_msgs levels, as ints (the node turns them into the message's byte)
-OK, WARN, ERROR = 0, 1, 2
 
 
 @dataclass(frozen=True)
