@@ -21,6 +21,7 @@ Two folding modes:
 from __future__ import annotations
 
 import ast
+import copy
 import inspect
 import itertools
 import math
@@ -309,10 +310,12 @@ def _rk4_source(
     vel: Sequence[str],
     args: Sequence[str],
     extra: Sequence[str],
+    stage_lines: Callable[[list[str], list[str]], list[str]] | None = None,
 ) -> list[str]:
     r"""Lines of one classical RK4 step of :math:`\dot q = v,\ \dot v = a(q, v)`.
 
-    ``f(*args, *extra)`` returns the accelerations of ``vel`` in order. With
+    ``f(*args, *extra)`` returns the accelerations of ``vel`` in order; each stage is the
+    line ``k1_.., = f(..)``, or ``stage_lines(targets, arguments)`` if given. With
     :math:`k_i` the stage accelerations and :math:`v_i` the stage velocities
     (:math:`v_1 = v`, :math:`v_{2,3} = v + \tfrac h2 k_{1,2}`, :math:`v_4 = v + h k_3`),
     the stage positions are :math:`q + \tfrac h2 v_{1,2}` and :math:`q + h v_3`, and
@@ -326,14 +329,19 @@ def _rk4_source(
     of ``f``) gets none; its position takes the same sum written without them,
     :math:`q + h v + \tfrac{h^2}6 (k_1 + k_2 + k_3)` (``hh6`` = h²/6).
     """
+
+    def call(targets: list[str], arguments: list[str]) -> list[str]:
+        return [f"{', '.join(targets)}, = f({', '.join(arguments)})"]
+
+    write = stage_lines or call
     of = dict(zip(pos, vel, strict=True))  # position -> its velocity
     staged = [v for p, v in of.items() if v in args or p in args]
-    lines = [f"{', '.join(f'k1_{v}' for v in vel)}, = f({', '.join([*args, *extra])})"]
+    lines = write([f"k1_{v}" for v in vel], [*args, *extra])
     for i, c in ((2, "h2"), (3, "h2"), (4, "h")):
         lines += [f"{v}_{i} = {v} + {c} * k{i - 1}_{v}" for v in staged]
         prev = {v: v if i == 2 else f"{v}_{i - 1}" for v in staged}
         stage = [f"{a} + {c} * {prev[of[a]]}" if a in of else f"{a}_{i}" for a in args]
-        lines.append(f"{', '.join(f'k{i}_{v}' for v in vel)}, = f({', '.join([*stage, *extra])})")
+        lines += write([f"k{i}_{v}" for v in vel], [*stage, *extra])
     for p, v in of.items():
         if v in staged:
             lines.append(f"{p} = {p} + h6 * ({v} + 2.0 * ({v}_2 + {v}_3) + {v}_4)")
@@ -556,10 +564,10 @@ def _compile_step(
     return _exec(src, spec.name, namespace), params, src
 
 
-def _inline_stages(lines: list[str], spec: _Spec) -> list[str]:
-    """The RK4 lines with each stage's ``k.., = f(...)`` replaced by ``f``'s body.
+def _inline_stage(spec: _Spec) -> Callable[[list[str], list[str]], list[str]]:
+    """A stage writer for :func:`_rk4_source` that runs ``f``'s body inline.
 
-    ``f`` is straight-line code (the flags are folded, :func:`_prepare`): stage ``i`` binds
+    ``f`` is straight-line code (the flags are folded, :func:`_prepare`): stage ``k2`` binds
     each argument to its stage value (``vx__s2 = vx_2``), runs the body with its own names
     suffixed ``__s2`` and assigns the returned accelerations to ``k2_..``. The floats are
     those of the call; the loop saves four Python calls a step (about a fifth of the
@@ -570,31 +578,23 @@ def _inline_stages(lines: list[str], spec: _Spec) -> list[str]:
     params = [a.arg for a in fdef.args.args]
     *body, ret = fdef.body
     assert isinstance(ret, ast.Return) and isinstance(ret.value, ast.Tuple)
+    results = ret.value.elts
     local = set(params).union(*(_names(b, ast.Store) for b in body))
-    out: list[str] = []
-    for line in lines:
-        call = ast.parse(line).body[0]
-        if not (
-            isinstance(call, ast.Assign)
-            and isinstance(call.value, ast.Call)
-            and isinstance(call.value.func, ast.Name)
-            and call.value.func.id == "f"
-        ):
-            out.append(line)
-            continue
-        [target] = call.targets
-        assert isinstance(target, ast.Tuple)
-        stage = target.elts[0].id.split("_", 1)[0]  # type: ignore[attr-defined]  # "k2"
-        suffix = f"__s{stage[1:]}"
+
+    def write(targets: list[str], arguments: list[str]) -> list[str]:
+        suffix = "__s" + targets[0].split("_", 1)[0][1:]  # k2_vx -> __s2
         rename = _Rename({n: n + suffix for n in local})
-        for name, value in zip(params, call.value.args, strict=True):
-            out.append(f"{name}{suffix} = {ast.unparse(value)}")
-        for stmt in body:
-            out.append(ast.unparse(rename.visit(ast.parse(ast.unparse(stmt)).body[0])))
-        for k, value in zip(target.elts, ret.value.elts, strict=True):
-            fresh = ast.parse(ast.unparse(value), mode="eval").body  # visit() edits in place
-            out.append(f"{ast.unparse(k)} = {ast.unparse(rename.visit(fresh))}")
-    return out
+        # visit() edits the tree it is given: each stage renames a copy
+        return [
+            *(f"{n}{suffix} = {value}" for n, value in zip(params, arguments, strict=True)),
+            *(ast.unparse(rename.visit(copy.deepcopy(stmt))) for stmt in body),
+            *(
+                f"{k} = {ast.unparse(rename.visit(copy.deepcopy(value)))}"
+                for k, value in zip(targets, results, strict=True)
+            ),
+        ]
+
+    return write
 
 
 def _compile_loop(
@@ -607,7 +607,7 @@ def _compile_loop(
     namespace: Mapping[str, Any],
 ) -> tuple[Callable[..., Any], tuple[str, ...], str]:
     at_step = [f"{g}_i" for g in gusts]
-    lines = _inline_stages(_rk4_source(spec.pos, spec.vel, spec.args, at_step)[:-1], spec)
+    lines = _rk4_source(spec.pos, spec.vel, spec.args, at_step, _inline_stage(spec))[:-1]
     guard_names = _names(ast.parse(guard), ast.Load) - set(state) - {"contact"}
     params = tuple(
         dict.fromkeys(
