@@ -15,12 +15,16 @@ from collections.abc import Callable, Iterator
 
 import pytest
 
+from crane_bringup.paths import use_dds_defaults
+
 # Domains 1..100: Fast DDS maps a domain to UDP ports 7400 + 250 * id, and ids above ~101
 # collide with the Linux ephemeral port range.
 DOMAINS = 100
 if "ROS_DOMAIN_ID" not in os.environ:
     os.environ["ROS_DOMAIN_ID"] = str(random.SystemRandom().randint(1, DOMAINS))
-os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+# Discovery on this machine, and the DDS profile crane-bringup gives its nodes
+# (crane_bringup/dds/fastdds.xml), so the tests' own nodes find a graph as fast as it forms.
+use_dds_defaults()
 
 
 def _worker_domain(run_domain: int, worker: int) -> int:

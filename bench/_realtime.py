@@ -126,7 +126,7 @@ def run(
     from crane_interfaces.msg import DriveForce, JoystickCommand, TrolleyState
 
     os.environ.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().randint(1, 100)))
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    paths.use_dds_defaults()
     rng = random.Random(7)
     work = Path(tempfile.mkdtemp(prefix="crane-realtime-"))
     params = _params_file(work / "realtime.yaml", rate_hz, executor, plant)

@@ -88,7 +88,9 @@ def _measure(context, executor, nodes_to_add, steps: int) -> np.ndarray:
 
 def main() -> None:
     os.environ.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().randint(1, 100)))
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    from crane_bringup.paths import use_dds_defaults
+
+    use_dds_defaults()
     import rclpy
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor

@@ -76,7 +76,9 @@ def koper_recorded(tmp: Path) -> dict[str, dict[str, float]]:
 
 def main() -> None:
     os.environ.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().randint(1, 100)))
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    from crane_bringup.paths import use_dds_defaults
+
+    use_dds_defaults()
     figures: dict = {}
     with tempfile.TemporaryDirectory() as tmp:
         for executor, clock_rate, composed in VARIANTS:

@@ -19,6 +19,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from crane_bringup.paths import use_dds_defaults
+
 BIN = Path(sys.executable).parent
 RESULTS = Path(__file__).resolve().parent / "results"
 SCENARIO, DURATION_S, STEPS = "koper-demo", 30, 3001
@@ -36,7 +38,7 @@ def main() -> int:
     work = Path(tempfile.mkdtemp(prefix="crane-profile-"))
     env = dict(os.environ, CRANE_PROFILE_DIR=str(work / "prof"))
     env.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().randint(101, 200)))
-    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    use_dds_defaults(env)
     cmd = [str(BIN / "crane-bringup"), SCENARIO, "--duration", str(DURATION_S), "--no-compare"]
     cmd += ["--record", str(work / "bag")]
     run = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600)

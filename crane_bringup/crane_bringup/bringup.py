@@ -436,7 +436,7 @@ def main(argv: list[str] | None = None) -> int:
     except (ScenarioError, FileNotFoundError) as exc:
         print(f"crane-bringup: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    paths.use_dds_defaults()  # before rclpy starts: the nodes inherit it
     from crane_common.ros import stop_on_signals  # rclpy: loaded only once a run starts
 
     stop_flag = stop_on_signals()

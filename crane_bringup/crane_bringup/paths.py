@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import sys
+from collections.abc import MutableMapping
 from pathlib import Path
 
 
@@ -22,6 +23,31 @@ def share_dir() -> Path:
 
 def default_params_file() -> Path:
     return share_dir() / "params" / "crane.yaml"
+
+
+def fastdds_profile_file() -> Path:
+    """The Fast DDS participant profile the crane's processes start with (dds/fastdds.xml)."""
+    return share_dir() / "dds" / "fastdds.xml"
+
+
+#: the variables by which Fast DDS is given a profiles file (the older name first)
+FASTDDS_PROFILE_VARS = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
+
+
+def use_dds_defaults(environ: MutableMapping[str, str] | None = None) -> None:
+    """Set the crane's DDS defaults in ``environ`` (``os.environ``), leaving what is set.
+
+    Discovery stays on this machine (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``), and Fast
+    DDS (the default middleware) gets :func:`fastdds_profile_file`, whose longer start-up
+    announcements let five processes started at once find each other in about half the
+    time, unless a profiles file is set already or ``RMW_IMPLEMENTATION`` names another
+    middleware. Before ``rclpy.init``: the processes a bringup starts inherit it.
+    """
+    env = os.environ if environ is None else environ
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    fastdds = env.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp") == "rmw_fastrtps_cpp"
+    if fastdds and not any(env.get(var) for var in FASTDDS_PROFILE_VARS):
+        env[FASTDDS_PROFILE_VARS[0]] = str(fastdds_profile_file())
 
 
 def _installed_yaml(folder: str, what: str, name_or_path: str) -> Path:

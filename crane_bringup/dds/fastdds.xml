@@ -1,0 +1,27 @@
+<?xml version="1.0" encoding="UTF-8" ?>
+<!--
+  The Fast DDS participant profile crane-bringup gives the processes it starts (and the
+  tests give their own), unless FASTRTPS_DEFAULT_PROFILES_FILE or
+  FASTDDS_DEFAULT_PROFILES_FILE is set already or RMW_IMPLEMENTATION names another
+  middleware. See docs/design.md, "The platform".
+
+  Why: when five processes start at once on two cores, the participants created last
+  missed the first ones' start-up announcements (Fast DDS's default: 5 at 100 ms, then one
+  every 3 s), and the graph waited for the 3-s announcement: about 2 s of every launch's
+  4.9 s to "graph connected". Announcing 12 times at 200 ms (2.4 s) covers a start-up on a
+  loaded machine; afterwards the traffic is Fast DDS's default.
+-->
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <participant profile_name="crane_participant" is_default_profile="true">
+    <rtps>
+      <builtin>
+        <discovery_config>
+          <initialAnnouncements>
+            <count>12</count>
+            <period><sec>0</sec><nanosec>200000000</nanosec></period>
+          </initialAnnouncements>
+        </discovery_config>
+      </builtin>
+    </rtps>
+  </participant>
+</profiles>

@@ -1,0 +1,84 @@
+"""The DDS defaults crane-bringup gives the processes it starts (crane_bringup.paths)."""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+
+import pytest
+
+from crane_bringup.paths import FASTDDS_PROFILE_VARS, fastdds_profile_file, use_dds_defaults
+
+NS = {"f": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
+
+
+def test_an_empty_environment_gets_localhost_discovery_and_the_installed_profile():
+    env: dict[str, str] = {}
+    use_dds_defaults(env)
+    assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
+    assert env["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(fastdds_profile_file())
+    assert fastdds_profile_file().is_file()
+
+
+@pytest.mark.parametrize("var", FASTDDS_PROFILE_VARS)
+def test_what_the_user_set_is_kept(var, tmp_path):
+    own = str(tmp_path / "own.xml")
+    env = {var: own, "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"}
+    use_dds_defaults(env)
+    assert env == {var: own, "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"}
+
+
+def test_another_middleware_gets_no_fast_dds_profile():
+    env = {"RMW_IMPLEMENTATION": "rmw_cyclonedds_cpp"}
+    use_dds_defaults(env)
+    assert not any(var in env for var in FASTDDS_PROFILE_VARS)
+    explicit = {"RMW_IMPLEMENTATION": "rmw_fastrtps_cpp"}
+    use_dds_defaults(explicit)
+    assert explicit["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(fastdds_profile_file())
+
+
+def test_the_profile_is_the_default_participant_with_a_longer_start_up_announcement():
+    root = ET.parse(fastdds_profile_file()).getroot()
+    [participant] = root.findall("f:participant", NS)
+    assert participant.get("is_default_profile") == "true"
+    initial = participant.find("f:rtps/f:builtin/f:discovery_config/f:initialAnnouncements", NS)
+    assert initial is not None
+    count = int(initial.findtext("f:count", namespaces=NS))
+    period_s = int(initial.findtext("f:period/f:sec", namespaces=NS)) + 1e-9 * int(
+        initial.findtext("f:period/f:nanosec", namespaces=NS)
+    )
+    # longer than Fast DDS's own 5 x 0.1 s, so a participant started on a busy machine is
+    # still announced to when the others are up; short enough to end within seconds
+    assert 1.5 <= count * period_s <= 5.0
+
+
+def _node_output(profile: str) -> str:
+    """Start and stop one rclpy node with ``profile`` as Fast DDS's profiles file; return
+    what it printed (Fast DDS logs its errors to stdout), without colours."""
+    code = (
+        "import rclpy; rclpy.init(); n = rclpy.create_node('dds_profile_check'); "
+        "n.destroy_node(); rclpy.shutdown()"
+    )
+    env = dict(os.environ)
+    for var in FASTDDS_PROFILE_VARS:
+        env.pop(var, None)
+    env["FASTRTPS_DEFAULT_PROFILES_FILE"] = profile
+    done = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=60
+    )
+    assert done.returncode == 0, done.stderr
+    return re.sub(r"\x1b\[[0-9;]*m", "", done.stdout + done.stderr)
+
+
+def test_fast_dds_loads_the_profile_without_an_error(tmp_path):
+    assert "XMLPARSER" not in _node_output(str(fastdds_profile_file()))
+    # the check sees a profile Fast DDS refuses
+    bad = tmp_path / "bad.xml"
+    bad.write_text(
+        fastdds_profile_file().read_text().replace("<count>12</count>", "<count>x</count>")
+    )
+    refused = _node_output(str(bad))
+    assert "XMLPARSER Error" in refused and "Error parsing participant profile" in refused
