@@ -249,12 +249,15 @@ def test_a_node_killed_mid_move_is_named_and_the_crane_stops(
     bag, summary = tmp_path / "bag", tmp_path / "summary.json"
     extra = ("--duration", duration) if duration else ()
     extra += ("--record", str(bag)) if record else ()
-    proc, pids = _start_bringup(tmp_path, "--json", str(summary), *extra, scenario="paper-001")
     speed = [0.0]
+    # The watcher first: it matches the plant while the graph connects. Made after the
+    # scenario clock started, it could match too late for the 12-s run's short cruise
+    # (the drive case once failed so, with start-up 2 s shorter).
     node, executor = _watch_states(
         ros_context, "kill_watch", lambda m: speed.__setitem__(0, m.trolley_velocity)
     )
     try:
+        proc, pids = _start_bringup(tmp_path, "--json", str(summary), *extra, scenario="paper-001")
         # at cruise (2 m/s): the move is sway-free there; see the README for a kill while
         # the move is still accelerating
         assert spin_until(executor, lambda: speed[0] > 1.995, 60.0), "the move never cruised"
@@ -293,12 +296,12 @@ def test_a_recorder_stalled_for_a_second_loses_nothing(tmp_path, ros_context, sp
     steps at full speed (~400 steps/s), it still gets every message, because the publishers
     keep 1000 (CONTROL_PUB_QOS; with 100 it lost about 280 of each topic's 3001)."""
     bag = tmp_path / "bag"
-    proc, pids = _start_bringup(tmp_path, "--record", str(bag))
     seen = [0]
-    node, executor = _watch_states(
+    node, executor = _watch_states(  # first: matched while the graph connects
         ros_context, "stall_watch", lambda m: seen.__setitem__(0, seen[0] + 1)
     )
     try:
+        proc, pids = _start_bringup(tmp_path, "--record", str(bag))
         assert spin_until(executor, lambda: seen[0] > 200, 60.0), "the ring never stepped"
         os.kill(pids["recorder"], signal.SIGSTOP)
         try:
