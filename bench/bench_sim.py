@@ -244,9 +244,11 @@ def main() -> dict:
         res["ratio_batch_vs_scalar_planar_held"] >= 20
         and res["ratio_batch_vs_scalar_planar_control"] >= 20
     )
+    word = {True: "PASS", False: "FAIL"}
     print(
-        f"targets: >= 200x real time: {res['target_rtf_200_met']}; "
-        f"batch >= 20x per scenario: {res['target_batch_20x_met']}"
+        f"targets: scalar planar >= 200x real time (control {T_END / t_sc:.0f}x, held "
+        f"{T_END / t_sh:.0f}x): {word[res['target_rtf_200_met']]}; batch >= 20x per "
+        f"scenario: {word[res['target_batch_20x_met']]}"
     )
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(json.dumps(res, indent=2, sort_keys=True) + "\n")

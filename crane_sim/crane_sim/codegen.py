@@ -579,14 +579,24 @@ def _inline_stage(spec: _Spec) -> Callable[[list[str], list[str]], list[str]]:
     *body, ret = fdef.body
     assert isinstance(ret, ast.Return) and isinstance(ret.value, ast.Tuple)
     results = ret.value.elts
-    local = set(params).union(*(_names(b, ast.Store) for b in body))
+    stored = set().union(*(_names(b, ast.Store) for b in body))
+    local = set(params) | stored
 
     def write(targets: list[str], arguments: list[str]) -> list[str]:
         suffix = "__s" + targets[0].split("_", 1)[0][1:]  # k2_vx -> __s2
-        rename = _Rename({n: n + suffix for n in local})
+        mapping = {n: n + suffix for n in local}
+        # An argument that is a plain name the body never assigns is read under that name
+        # (no copy ``vx__s1 = vx``): the same floats, a fifth fewer statements a step.
+        bound = []
+        for n, value in zip(params, arguments, strict=True):
+            if value.isidentifier() and n not in stored:
+                mapping[n] = value
+            else:
+                bound.append(f"{n}{suffix} = {value}")
+        rename = _Rename(mapping)
         # visit() edits the tree it is given: each stage renames a copy
         return [
-            *(f"{n}{suffix} = {value}" for n, value in zip(params, arguments, strict=True)),
+            *bound,
             *(ast.unparse(rename.visit(copy.deepcopy(stmt))) for stmt in body),
             *(
                 f"{k} = {ast.unparse(rename.visit(copy.deepcopy(value)))}"

@@ -327,9 +327,12 @@ def generalized_forces(
 # ---------------------------------------------------------------- closed-form EOM
 
 
+_SCALAR = (int, float)  # a tuple: isinstance(c, int | float) built the union at every call
+
+
 def _zero(c: Any) -> bool:
     """True for a plain scalar zero: a term it multiplies is skipped (exactly the same)."""
-    return isinstance(c, int | float) and c == 0
+    return isinstance(c, _SCALAR) and c == 0
 
 
 def accelerations(

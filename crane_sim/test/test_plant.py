@@ -505,3 +505,18 @@ def test_planar_and_spatial_kernels_agree_on_the_plane():
         integrate_spatial(s, 2000, k, fx, 0.0, hr, p.wind_force, 0.0, cnt)
     assert_allclose(plant.state, s, rtol=1e-12, atol=1e-12)
     assert plant.trolley_stop_contacts == cnt.trolley_contacts >= 1
+
+
+def test_the_output_is_a_whole_frozen_plant_output():
+    """``_output`` fills the instance's dict instead of running the frozen __init__: the
+    object must be the one __init__ would build, every field set, and still frozen."""
+    import dataclasses
+
+    plant = CranePlant(CraneParams(), trolley_angle=0.05, trolley_rate=0.01, gantry_angle=0.02)
+    out = plant.advance(1e4, 2e3, 0.1, 0.05)
+    names = [f.name for f in dataclasses.fields(PlantOutput)]
+    assert list(vars(out)) == names
+    assert out == PlantOutput(**vars(out))
+    assert repr(out) == repr(PlantOutput(**vars(out)))
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        out.trolley_position = 0.0  # type: ignore[misc]
