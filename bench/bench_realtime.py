@@ -1,10 +1,12 @@
 """Real time at 500 Hz (paper 001's prototype sampled at 2 ms): latency and jitter.
 
 The four nodes as processes in real-time mode at 500 Hz, a probe node as the operator (see
-``_realtime.py`` for what is measured and how). 60 s after a 3 s warm-up, once per
+``_realtime.py`` for what is measured and how). 40 s after a 3 s warm-up, once per
 executor kind (the EventsExecutor, our default, and rclpy's SingleThreadedExecutor), side
-by side in one run, and once at 200 Hz for comparison. Target (issue 8): joystick -> force
-p99 under 2 ms.
+by side in one run, and at 200 Hz and 100 Hz (the scenarios' control rate) with the
+EventsExecutor. Targets: joystick -> force p99 under 2 ms (issue 8); per run, issue 18's
+late steps under 1 %, every step answered and state -> force p99 under 2 ms, and the
+highest rate that passes all three.
 
 Prints the figures and writes bench/results/bench_realtime.json.
 Run: ``.venv/bin/python bench/bench_realtime.py [SECONDS]``.
@@ -18,14 +20,49 @@ from pathlib import Path
 
 import _realtime
 
+#: issue 18's real-time targets: late steps under 1 %, every step answered, state -> force
+#: p99 under 2 ms
+LATE_MAX = 0.01
+STATE_TO_FORCE_P99_MAX_MS = 2.0
+
+
+def verdicts(f: dict) -> dict[str, bool]:
+    """Issue 18's three checks of one run, printed with their figures."""
+    cp, chain = f["control_path"], f["state_to_force_ms"]
+    steps = cp["plant_steps"]
+    late = cp["late_steps"] / steps if steps else 1.0
+    answered = min(cp["shaper_steps"], cp["trajectory_steps"], cp["drive_steps"])
+    checks = {
+        "late": late < LATE_MAX,
+        "answered": steps > 0 and answered >= steps and cp["plant_forces_received"] >= steps,
+        "p99": chain["p99"] < STATE_TO_FORCE_P99_MAX_MS,
+    }
+    word = {True: "PASS", False: "FAIL"}
+    print(
+        f"  issue 18: late steps {100 * late:.2f} % (target < {100 * LATE_MAX:g} %) "
+        f"{word[checks['late']]}; every step answered ({answered} of {steps}) "
+        f"{word[checks['answered']]}; state -> force p99 {chain['p99']:.2f} ms (target < "
+        f"{STATE_TO_FORCE_P99_MAX_MS:g} ms) {word[checks['p99']]}"
+    )
+    return checks
+
 
 def main() -> None:
-    duration = float(sys.argv[1]) if len(sys.argv) > 1 else 60.0
+    duration = float(sys.argv[1]) if len(sys.argv) > 1 else 40.0
     results = {}
-    for rate, executor in ((500.0, "events"), (500.0, "single_threaded"), (200.0, "events")):
+    held = []
+    runs = ((500.0, "events"), (500.0, "single_threaded"), (200.0, "events"), (100.0, "events"))
+    for rate, executor in runs:
         figures = _realtime.run(duration, rate, executor)
         _realtime.print_figures(f"real-time graph, {executor}", figures)
+        figures["issue_18"] = verdicts(figures)
+        if executor == "events" and all(figures["issue_18"].values()):
+            held.append(rate)
         results[f"{executor}@{rate:g}Hz"] = figures
+    print(
+        "highest rate held (EventsExecutor, every check passed): "
+        + (f"{max(held):g} Hz" if held else "none of 500, 200 and 100 Hz")
+    )
     out = Path(__file__).parent / "results"
     out.mkdir(exist_ok=True)
     (out / "bench_realtime.json").write_text(json.dumps(results, indent=2))

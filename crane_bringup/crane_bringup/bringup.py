@@ -34,6 +34,7 @@ import numpy as np
 
 from crane_bringup import graph, paths
 from crane_bringup.metrics import (
+    FallingBehind,
     FaultStopWatch,
     RunArrays,
     StepTiming,
@@ -281,12 +282,17 @@ def run_graph(
                 "node); Ctrl-C ends the session",
                 flush=True,
             )
+        behind = None if lockstep else FallingBehind(scenario.control_rate)
+
+        def scenario_over() -> bool:
+            if behind is not None:
+                warning = behind.check(player.plant_counters, time.monotonic())
+                if warning:
+                    print(f"crane-bringup: WARNING: {warning}", file=sys.stderr, flush=True)
+            return player.done or (interactive and stop_flag.is_set())
+
         with profiled("scenario_player"):  # the player is in the lockstep ring
-            failure = spin_until(
-                lambda: player.done or (interactive and stop_flag.is_set()),
-                budget,
-                "running the scenario",
-            )
+            failure = spin_until(scenario_over, budget, "running the scenario")
         stepping_s = time.monotonic() - stepping_from
         if interactive and stop_flag.is_set():
             stop_flag.clear()  # the session's end; a second Ctrl-C interrupts the finishing

@@ -268,6 +268,50 @@ def step_timing(
     )
 
 
+class FallingBehind:
+    """Tells, while a real-time run goes on, when its steps come late.
+
+    Fed the plant's counters as its /diagnostics status reports them (``steps`` and
+    ``late_steps``, about once a second), :meth:`check` returns a warning when more than
+    ``late_fraction`` of the steps of the last ``window_s`` [s, wall] were late, at most
+    once a window; the run's summary gives the whole run's count. ``rate_hz`` is the
+    control rate, named in the warning.
+
+    Examples
+    --------
+    >>> watch = FallingBehind(500.0, window_s=5.0)
+    >>> watch.check({"steps": "1000", "late_steps": "0"}, 0.0) is None
+    True
+    >>> print(watch.check({"steps": "3500", "late_steps": "400"}, 5.0))
+    400 of the last 2500 steps were late (16.0 %): this machine does not keep up with 500 Hz
+    """
+
+    def __init__(self, rate_hz: float, window_s: float = 5.0, late_fraction: float = 0.01) -> None:
+        self.rate_hz = rate_hz
+        self.window_s = window_s
+        self.late_fraction = late_fraction
+        self._start: tuple[float, int, int] | None = None  # (wall, steps, late) of the window
+
+    def check(self, counters: dict[str, str] | None, now_s: float) -> str | None:
+        if not counters or "steps" not in counters or "late_steps" not in counters:
+            return None
+        steps, late = int(counters["steps"]), int(counters["late_steps"])
+        if self._start is None:
+            self._start = (now_s, steps, late)
+            return None
+        t0, steps0, late0 = self._start
+        if now_s - t0 < self.window_s:
+            return None
+        self._start = (now_s, steps, late)
+        n, k = steps - steps0, late - late0
+        if n <= 0 or k <= self.late_fraction * n:
+            return None
+        return (
+            f"{k} of the last {n} steps were late ({100.0 * k / n:.1f} %): this machine does "
+            f"not keep up with {self.rate_hz:g} Hz"
+        )
+
+
 def format_timing(timing: StepTiming, real_time: bool) -> str:
     """The timing line of the summary, and a WARNING line when a step was late or missed
     or a real-time run fell behind the wall clock (by more than 2 %)."""

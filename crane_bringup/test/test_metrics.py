@@ -167,3 +167,23 @@ def test_residual_sway_is_the_max_over_the_last_two_seconds_of_either_plane():
     assert g["settling_time_s"] is not None and g["settling_time_s"] > 10.0
     late = phase_metrics(gantry_only, 0.0, 11.0)  # the phase ends 1 s after the swing
     assert late["residual_sway_rad"] == pytest.approx(0.03)
+
+
+def test_falling_behind_warns_once_a_window_when_more_than_one_percent_came_late():
+    from crane_bringup.metrics import FallingBehind
+
+    watch = FallingBehind(200.0, window_s=5.0, late_fraction=0.01)
+    assert watch.check(None, 0.0) is None  # no status yet
+    assert watch.check({"steps": "100", "late_steps": "0"}, 0.0) is None  # the window opens
+    # within the window: not yet judged, however late
+    assert watch.check({"steps": "600", "late_steps": "300"}, 4.0) is None
+    warning = watch.check({"steps": "2600", "late_steps": "500"}, 5.0)
+    assert warning == (
+        "500 of the last 2500 steps were late (20.0 %): this machine does not keep up with 200 Hz"
+    )
+    # the next window: 1 % exactly is still held, more is not
+    assert watch.check({"steps": "3600", "late_steps": "510"}, 10.0) is None
+    late = watch.check({"steps": "4600", "late_steps": "521"}, 15.0)
+    assert late is not None and late.startswith("11 of the last 1000 steps")
+    # a paused plant (no new steps) is not behind
+    assert watch.check({"steps": "4600", "late_steps": "521"}, 20.0) is None
