@@ -12,8 +12,10 @@ Two folding modes:
 
 * ``exact`` (the scalar plant): only rewrites that give the same bits - substituting the
   flags, evaluating constant subexpressions with the same float operations, ``1.0 * x -> x``,
-  inlining, computing loop-invariant subexpressions once. The generated code performs the
-  very operations, in the very order, that the definition spells out.
+  inlining, computing loop-invariant subexpressions once, and computing a subexpression
+  that occurs twice once (:func:`_common_subexpressions`). The generated code performs
+  the very operations, in the very order, that the definition spells out, each at most
+  once.
 * ``loose`` (the batch): also drops terms with a zero coefficient (``x + 0 * y -> x``),
   which changes at most the sign of a zero result.
 """
@@ -276,6 +278,77 @@ def _drop_dead(body: list[ast.stmt]) -> list[ast.stmt]:
         body = keep
 
 
+class _Share(ast.NodeTransformer):
+    """Replace every subtree dumped as ``key`` by the name ``name``."""
+
+    def __init__(self, key: str, name: str) -> None:
+        self.key, self.name = key, name
+
+    def visit_BinOp(self, node: ast.BinOp) -> ast.AST:
+        if ast.dump(node) == self.key:
+            return ast.copy_location(ast.Name(self.name, ast.Load()), node)
+        self.generic_visit(node)
+        return node
+
+
+def _common_subexpressions(body: list[ast.stmt], args: Sequence[str]) -> list[ast.stmt]:
+    """Compute each arithmetic subexpression that occurs more than once only once.
+
+    ``sa * sa`` in ``sqrt(1.0 - sa * sa)`` and in ``big_m + sa * sa`` becomes ``_c0 = sa * sa``
+    before its first use, read twice. Only subexpressions whose names all keep one value
+    through ``body`` (an argument never assigned, or a name assigned once) are shared, and
+    only whole subtrees (``a * b * c`` is ``(a * b) * c``), so every result is the very float
+    (or array) it was: the same operation on the same operands, done once. Largest first,
+    until nothing repeats.
+    """
+    stores: dict[str, int] = dict.fromkeys(args, 1)
+    for stmt in body:
+        for n in ast.walk(stmt):
+            if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store):
+                stores[n.id] = stores.get(n.id, 0) + 1
+    single = {n for n, count in stores.items() if count == 1}
+    taken = set(stores).union(*(_names(stmt, ast.Load) for stmt in body))
+    counter = itertools.count()
+    while True:
+        seen: dict[str, list[tuple[int, ast.AST]]] = {}
+        for i, stmt in enumerate(body):
+            for n in ast.walk(stmt):
+                if isinstance(n, ast.BinOp) and all(
+                    name in single or name not in stores for name in _names(n, ast.Load)
+                ):
+                    seen.setdefault(ast.dump(n), []).append((i, n))
+        repeated = [uses for uses in seen.values() if len(uses) > 1]
+        if not repeated:
+            return body
+        uses = max(repeated, key=lambda u: (len(list(ast.walk(u[0][1]))), -u[0][0]))
+        first, node = uses[0]
+        key = ast.dump(node)
+        owner = body[first]
+        # first met as the whole value of ``d = 2.0 * ld`` (d assigned once): read d later
+        reuse = (
+            isinstance(owner, ast.Assign)
+            and owner.value is node
+            and len(owner.targets) == 1
+            and isinstance(owner.targets[0], ast.Name)
+            and owner.targets[0].id in single
+        )
+        if reuse:
+            name = cast(ast.Name, cast(ast.Assign, owner).targets[0]).id
+        else:
+            name = next(f"_c{k}" for k in counter if f"_c{k}" not in taken)
+            taken.add(name)
+            single.add(name)
+            stores[name] = 1
+        expr = cast(ast.expr, copy.deepcopy(node))
+        share = _Share(key, name)
+        body = [stmt if reuse and i == first else share.visit(stmt) for i, stmt in enumerate(body)]
+        if reuse:
+            # the owner's own value stays, and its later uses inside it are read from it
+            continue
+        assign = ast.Assign(targets=[ast.Name(name, ast.Store())], value=expr, lineno=0)
+        body.insert(first, assign)
+
+
 class _Hoist(ast.NodeTransformer):
     """Replace the largest subexpressions that read only factory parameters by names
     computed once in the factory (the same operations, done once instead of per call)."""
@@ -510,7 +583,7 @@ def _prepare(
     held_vel = {v for p, v in zip(pos, vel, strict=True) if p in held_pos}
     ret.value.elts = [e for e, v in zip(ret.value.elts, vel, strict=True) if v not in held_vel]
     hoist = _Hoist(set(free), functions)
-    body = [hoist.visit(s) for s in body]
+    body = _common_subexpressions([hoist.visit(s) for s in body], [*args, *extra])
     fn = ast.FunctionDef(
         name="f",
         args=ast.arguments(
