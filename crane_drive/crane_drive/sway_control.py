@@ -63,6 +63,7 @@ from __future__ import annotations
 
 import bisect
 import enum
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import cast
@@ -235,20 +236,40 @@ def positioning_gains(rope_m: float, g: float, w: ControlGains) -> np.ndarray:
     return _lqr(a, b, q, 1.0 / w.correction_m_s2**2)
 
 
+_Table = tuple[tuple[float, ...], ...]
+
+
+@functools.lru_cache(maxsize=16)
+def _gain_tables(
+    rope_grid_m: tuple[float, float, int], g: float, w: ControlGains
+) -> tuple[tuple[float, ...], dict[SwayControlMode, _Table]]:
+    """The log rope grid and both laws' gains on it, designed once per grid, g and weights.
+
+    Each table is 41 LQR solves (about 0.15 s for both laws); every loop of a process with
+    the same design shares them (both axes of a bridge, every bridge a campaign or a test
+    makes). Tuples: the shared tables are read only.
+    """
+    lo, hi, n = rope_grid_m
+    log_ropes = np.log(np.geomspace(lo, hi, int(n)))
+    ropes = np.exp(log_ropes)
+    # plain floats: one interpolation per step is cheaper without numpy's call overhead
+    tables = {
+        SwayControlMode.DAMPING: tuple(tuple(damping_gains(el, g, w).tolist()) for el in ropes),
+        SwayControlMode.POSITIONING: tuple(
+            tuple(positioning_gains(el, g, w).tolist()) for el in ropes
+        ),
+    }
+    return tuple(float(v) for v in log_ropes), tables
+
+
 class GainSchedule:
     """Both laws' gains on a log-spaced grid of rope lengths, interpolated in log L."""
 
     def __init__(self, params: SwayControlParams) -> None:
-        lo, hi, n = params.rope_grid_m
-        log_ropes = np.log(np.geomspace(lo, hi, int(n)))
-        g, w = params.gravity_m_s2, params.gains
-        ropes = np.exp(log_ropes)
-        self._log_ropes = [float(v) for v in log_ropes]
-        # plain lists: one interpolation per step is cheaper without numpy's call overhead
-        self._tables = {
-            SwayControlMode.DAMPING: [damping_gains(el, g, w).tolist() for el in ropes],
-            SwayControlMode.POSITIONING: [positioning_gains(el, g, w).tolist() for el in ropes],
-        }
+        grid = params.rope_grid_m
+        self._log_ropes, self._tables = _gain_tables(
+            (float(grid[0]), float(grid[1]), int(grid[2])), params.gravity_m_s2, params.gains
+        )
 
     def gains(self, mode: SwayControlMode, rope_m: float) -> list[float]:
         """Gains of ``mode``'s law at ``rope_m`` (clamped to the grid)."""

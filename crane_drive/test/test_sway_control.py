@@ -282,3 +282,26 @@ def test_a_reset_forgets_the_estimate_but_keeps_the_counts():
     est.reset()
     assert est.health() is EstimatorHealth.NO_MEASUREMENT and est.angle == 0.0
     assert (est.counters.accepted, est.counters.non_finite) == (accepted, 1)
+
+
+def test_the_gain_tables_are_designed_once_per_design_and_shared():
+    import dataclasses
+
+    from crane_drive.sway_control import ControlGains, GainSchedule, damping_gains
+
+    params = SwayControlParams()
+    a, b = GainSchedule(params), GainSchedule(SwayControlParams())
+    assert a._tables is b._tables  # the same design: one set of tables
+    # what is shared is what a schedule of its own computes, bit for bit
+    rope = math.exp(a._log_ropes[7])
+    assert list(a._tables[SwayControlMode.DAMPING][7]) == damping_gains(
+        rope, params.gravity_m_s2, params.gains
+    ).tolist()
+    stiffer = dataclasses.replace(params, gains=ControlGains(trolley_offset_m=0.25))
+    c = GainSchedule(stiffer)
+    assert c._tables is not a._tables
+    assert c.gains(SwayControlMode.DAMPING, 10.0) != a.gains(SwayControlMode.DAMPING, 10.0)
+    # the tables cannot be changed through a schedule's answer
+    k = a.gains(SwayControlMode.DAMPING, 1.0)
+    k[0] = 0.0
+    assert a.gains(SwayControlMode.DAMPING, 1.0)[0] != 0.0
