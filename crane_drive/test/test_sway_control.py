@@ -294,9 +294,10 @@ def test_the_gain_tables_are_designed_once_per_design_and_shared():
     assert a._tables is b._tables  # the same design: one set of tables
     # what is shared is what a schedule of its own computes, bit for bit
     rope = math.exp(a._log_ropes[7])
-    assert list(a._tables[SwayControlMode.DAMPING][7]) == damping_gains(
-        rope, params.gravity_m_s2, params.gains
-    ).tolist()
+    assert (
+        list(a._tables[SwayControlMode.DAMPING][7])
+        == damping_gains(rope, params.gravity_m_s2, params.gains).tolist()
+    )
     stiffer = dataclasses.replace(params, gains=ControlGains(trolley_offset_m=0.25))
     c = GainSchedule(stiffer)
     assert c._tables is not a._tables
