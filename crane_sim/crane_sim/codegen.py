@@ -339,14 +339,13 @@ def _common_subexpressions(body: list[ast.stmt], args: Sequence[str]) -> list[as
             taken.add(name)
             single.add(name)
             stores[name] = 1
-        expr = cast(ast.expr, copy.deepcopy(node))
         share = _Share(key, name)
-        body = [stmt if reuse and i == first else share.visit(stmt) for i, stmt in enumerate(body)]
-        if reuse:
-            # the owner's own value stays, and its later uses inside it are read from it
+        if reuse:  # the owner keeps its value; every other use reads the owner's name
+            body = [stmt if i == first else share.visit(stmt) for i, stmt in enumerate(body)]
             continue
-        assign = ast.Assign(targets=[ast.Name(name, ast.Store())], value=expr, lineno=0)
-        body.insert(first, assign)
+        expr = cast(ast.expr, copy.deepcopy(node))
+        body = [share.visit(stmt) for stmt in body]
+        body.insert(first, ast.Assign(targets=[ast.Name(name, ast.Store())], value=expr, lineno=0))
 
 
 class _Hoist(ast.NodeTransformer):
