@@ -65,6 +65,8 @@ import bisect
 import enum
 import functools
 import math
+import types
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import cast
 
@@ -242,12 +244,12 @@ _Table = tuple[tuple[float, ...], ...]
 @functools.lru_cache(maxsize=16)
 def _gain_tables(
     rope_grid_m: tuple[float, float, int], g: float, w: ControlGains
-) -> tuple[tuple[float, ...], dict[SwayControlMode, _Table]]:
+) -> tuple[tuple[float, ...], Mapping[SwayControlMode, _Table]]:
     """The log rope grid and both laws' gains on it, designed once per grid, g and weights.
 
     Each table is 41 LQR solves (about 0.15 s for both laws); every loop of a process with
     the same design shares them (both axes of a bridge, every bridge a campaign or a test
-    makes). Tuples: the shared tables are read only.
+    makes). Tuples in a mapping proxy: the shared tables are read only.
     """
     lo, hi, n = rope_grid_m
     log_ropes = np.log(np.geomspace(lo, hi, int(n)))
@@ -259,7 +261,7 @@ def _gain_tables(
             tuple(positioning_gains(el, g, w).tolist()) for el in ropes
         ),
     }
-    return tuple(float(v) for v in log_ropes), tables
+    return tuple(float(v) for v in log_ropes), types.MappingProxyType(tables)
 
 
 class GainSchedule:

@@ -302,7 +302,9 @@ def test_the_gain_tables_are_designed_once_per_design_and_shared():
     c = GainSchedule(stiffer)
     assert c._tables is not a._tables
     assert c.gains(SwayControlMode.DAMPING, 10.0) != a.gains(SwayControlMode.DAMPING, 10.0)
-    # the tables cannot be changed through a schedule's answer
+    # the shared tables cannot be changed, nor through a schedule's answer
+    with pytest.raises(TypeError):
+        a._tables[SwayControlMode.DAMPING] = ()  # type: ignore[index]
     k = a.gains(SwayControlMode.DAMPING, 1.0)
     k[0] = 0.0
     assert a.gains(SwayControlMode.DAMPING, 1.0)[0] != 0.0
