@@ -9,13 +9,23 @@
   missed the first ones' start-up announcements (Fast DDS's default: 5 at 100 ms, then one
   every 3 s), and the graph waited for the 3-s announcement: about 2 s of every launch's
   4.9 s to "graph connected". Announcing 12 times at 200 ms (2.4 s) covers a start-up on a
-  loaded machine; afterwards the traffic is Fast DDS's default.
+  loaded machine.
+
+  And a participant that announces itself every second and is given up after 4 s without
+  a word (Fast DDS's default: every 3 s, given up after 20 s). A process killed outright
+  says nothing, and until its readers are given up every writer still sends to them and
+  keeps their unacknowledged samples: the plant's step cost 1.6 ms of its CPU instead of
+  0.9 ms, and the lockstep graph ran at 2.2-2.5x real time instead of 3.2x, for the 20 s after
+  a stage was SIGKILLed. Four seconds still outlast a process stopped for a second
+  (tests/test_bringup.py's stalled recorder) several times over.
 -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <participant profile_name="crane_participant" is_default_profile="true">
     <rtps>
       <builtin>
         <discovery_config>
+          <leaseDuration><sec>4</sec><nanosec>0</nanosec></leaseDuration>
+          <leaseAnnouncement><sec>1</sec><nanosec>0</nanosec></leaseAnnouncement>
           <initialAnnouncements>
             <count>12</count>
             <period><sec>0</sec><nanosec>200000000</nanosec></period>

@@ -6,6 +6,7 @@ import os
 import re
 import subprocess
 import sys
+import time
 import xml.etree.ElementTree as ET
 
 import pytest
@@ -82,3 +83,53 @@ def test_fast_dds_loads_the_profile_without_an_error(tmp_path):
     )
     refused = _node_output(str(bad))
     assert "XMLPARSER Error" in refused and "Error parsing participant profile" in refused
+
+
+def test_the_profile_gives_a_silent_participant_up_within_seconds():
+    root = ET.parse(fastdds_profile_file()).getroot()
+    config = root.find("f:participant/f:rtps/f:builtin/f:discovery_config", NS)
+    assert config is not None
+
+    def seconds(tag: str) -> float:
+        return int(config.findtext(f"f:{tag}/f:sec", namespaces=NS)) + 1e-9 * int(
+            config.findtext(f"f:{tag}/f:nanosec", namespaces=NS)
+        )
+
+    lease, announce = seconds("leaseDuration"), seconds("leaseAnnouncement")
+    # short against Fast DDS's 20 s; three announcements may go missing before it ends
+    assert 3.0 * announce < lease <= 5.0
+
+
+def test_a_killed_process_s_reader_is_given_up_after_the_lease(ros_context, spin_until):
+    """A SIGKILLed process says nothing: its reader is dropped when its participant's lease
+    (the profile's 4 s) runs out, not after Fast DDS's 20 s, so writers stop sending to it."""
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from std_msgs.msg import String
+
+    code = (
+        "import rclpy; from std_msgs.msg import String; rclpy.init(); "
+        "n = rclpy.create_node('lease_victim'); "
+        "n.create_subscription(String, '/lease_check', lambda m: None, 10); rclpy.spin(n)"
+    )
+    env = dict(os.environ)
+    for var in FASTDDS_PROFILE_VARS:
+        env.pop(var, None)
+    env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(fastdds_profile_file())
+    victim = subprocess.Popen([sys.executable, "-c", code], env=env)
+    node = Node("lease_watch", context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    try:
+        pub = node.create_publisher(String, "/lease_check", 10)
+        assert spin_until(executor, lambda: pub.get_subscription_count() == 1, 30.0)
+        victim.kill()
+        victim.wait(timeout=10)
+        killed = time.monotonic()
+        assert spin_until(executor, lambda: pub.get_subscription_count() == 0, 10.0)
+        assert time.monotonic() - killed > 2.0  # given up by the lease, not said goodbye
+    finally:
+        if victim.poll() is None:
+            victim.kill()
+        executor.shutdown()
+        node.destroy_node()
