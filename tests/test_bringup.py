@@ -15,8 +15,11 @@ import numpy as np
 import pytest
 
 # Whole graphs as processes (four to six each): under pytest-xdist they run one at a time on
-# one worker (the group), as two at once on two cores missed bringup's connect timeout.
+# one worker (the group). Lockstep runs whose checks hold however slow the host is (the bag
+# equals the offline run, step for step) are a second group, LOCKSTEP_GROUP.
 pytestmark = [pytest.mark.integration, pytest.mark.xdist_group("process-graphs")]
+# the closest xdist_group mark wins: a test's own takes it out of the module's group
+LOCKSTEP_GROUP = pytest.mark.xdist_group("lockstep-graphs")
 
 BIN = Path(sys.executable).parent
 EXPECTED_TOPICS = {
@@ -101,12 +104,13 @@ def test_live_bag_holds_every_topic_readable_by_rosbags_and_mcap(paper000):
     _assert_one_message_per_step(by_rosbags)
 
 
-def _assert_one_message_per_step(counts: dict[str, int]) -> None:
-    """30 s at 100 Hz: one message per step, t = 0 .. 30 s, on every control topic (the plant
-    holds at the end, pause_at); the joystick of the step after the last may be out."""
+def _assert_one_message_per_step(counts: dict[str, int], duration_s: int = 30) -> None:
+    """At 100 Hz: one message per step, t = 0 .. duration_s, on every control topic (the
+    plant holds at the end, pause_at); the joystick of the step after the last may be out."""
+    steps = 100 * duration_s + 1
     for topic in EXPECTED_TOPICS - {"/crane/joystick"}:
-        assert counts[topic] == 3001, (topic, counts[topic])
-    assert 3001 <= counts["/crane/joystick"] <= 3002
+        assert counts[topic] == steps, (topic, counts[topic])
+    assert steps <= counts["/crane/joystick"] <= steps + 1
 
 
 def test_summary_and_report_metrics_are_within_bounds(paper000, tmp_path):
@@ -167,6 +171,7 @@ def test_a_real_time_run_reports_its_late_steps_and_real_time_factor(tmp_path):
     assert ("WARNING" in run.stdout) == bool(troubled), run.stdout
 
 
+@LOCKSTEP_GROUP
 def test_koper_demo_runs_in_lockstep_with_its_baseline(tmp_path):
     out = _run(
         "crane-bringup",
@@ -249,18 +254,25 @@ def test_a_node_killed_mid_move_is_named_and_the_crane_stops(
     bag, summary = tmp_path / "bag", tmp_path / "summary.json"
     extra = ("--duration", duration) if duration else ()
     extra += ("--record", str(bag)) if record else ()
-    speed = [0.0]
+    seen = {"v": 0.0, "x": -15.0}
     # The watcher first: it matches the plant while the graph connects. Made after the
     # scenario clock started, it could match too late for the 12-s run's short cruise
     # (the drive case once failed so, with start-up 2 s shorter).
     node, executor = _watch_states(
-        ros_context, "kill_watch", lambda m: speed.__setitem__(0, m.trolley_velocity)
+        ros_context,
+        "kill_watch",
+        lambda m: seen.update(v=m.trolley_velocity, x=m.trolley_position),
     )
+    # The cruise runs from x = -5.8 m (t = 9.8 s) to 15.8 m (t = 20.6 s). Without the shaper
+    # the move goes on to its end, so the shaper is killed late in it: 7 s less to run.
+    kill_from_m = 8.0 if victim == "shaper" else -15.0
     try:
         proc, pids = _start_bringup(tmp_path, "--json", str(summary), *extra, scenario="paper-001")
         # at cruise (2 m/s): the move is sway-free there; see the README for a kill while
         # the move is still accelerating
-        assert spin_until(executor, lambda: speed[0] > 1.995, 60.0), "the move never cruised"
+        assert spin_until(executor, lambda: seen["v"] > 1.995 and seen["x"] > kill_from_m, 60.0), (
+            "the move never cruised"
+        )
         os.kill(pids[victim], signal.SIGKILL)
         out, err = proc.communicate(timeout=200)
     finally:
@@ -294,14 +306,17 @@ def test_a_node_killed_mid_move_is_named_and_the_crane_stops(
 def test_a_recorder_stalled_for_a_second_loses_nothing(tmp_path, ros_context, spin_until):
     """The recorder is outside the lockstep ring: stopped (SIGSTOP) for 1 s while the ring
     steps at full speed (~400 steps/s), it still gets every message, because the publishers
-    keep 1000 (CONTROL_PUB_QOS; with 100 it lost about 280 of each topic's 3001)."""
+    keep 1000 (CONTROL_PUB_QOS; with 100 it lost about 280 of each topic's 3001).
+
+    15 s simulated: the stall starts at about 2 s and covers at most 5 s of it, so the ring
+    steps on after the recorder is back."""
     bag = tmp_path / "bag"
     seen = [0]
     node, executor = _watch_states(  # first: matched while the graph connects
         ros_context, "stall_watch", lambda m: seen.__setitem__(0, seen[0] + 1)
     )
     try:
-        proc, pids = _start_bringup(tmp_path, "--record", str(bag))
+        proc, pids = _start_bringup(tmp_path, "--record", str(bag), "--duration", "15")
         assert spin_until(executor, lambda: seen[0] > 200, 60.0), "the ring never stepped"
         os.kill(pids["recorder"], signal.SIGSTOP)
         try:
@@ -313,7 +328,7 @@ def test_a_recorder_stalled_for_a_second_loses_nothing(tmp_path, ros_context, sp
         executor.shutdown()
         node.destroy_node()
     assert proc.returncode == 0, out + err
-    _assert_one_message_per_step(_counts_rosbags(bag))
+    _assert_one_message_per_step(_counts_rosbags(bag), duration_s=15)
 
 
 def test_recorder_killed_with_sigkill_leaves_a_readable_bag(tmp_path):
@@ -423,16 +438,20 @@ def test_a_bag_cut_in_the_middle_is_read_up_to_the_cut_with_a_warning(paper000, 
 
 
 def test_invalid_live_parameters_are_refused_and_the_run_goes_on(tmp_path, ros_context, spin_until):
-    """Set bad values on the running graph's nodes through their parameter services."""
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.node import Node
+    """Set bad values on the running graph's nodes through their parameter services.
+
+    An interactive (real-time) session, which runs until Ctrl-C: the run cannot end while
+    the values are still being set, and the test ends it as soon as it has seen the plant
+    step on."""
     from rclpy.parameter import Parameter
     from rclpy.parameter_client import AsyncParameterClient
 
-    proc, _pids = _start_bringup(tmp_path, "--real-time", "--duration", "12")
-    node = Node("param_poker", context=ros_context)
-    executor = SingleThreadedExecutor(context=ros_context)
-    executor.add_node(node)
+    from crane_common.stamps import stamp_ns
+
+    stamps = [-1]
+    node, executor = _watch_states(
+        ros_context, "param_poker", lambda m: stamps.__setitem__(0, stamp_ns(m.header.stamp))
+    )
     bad = {
         "plant": [
             Parameter("crane.rope_min", value=-1.0),
@@ -445,6 +464,7 @@ def test_invalid_live_parameters_are_refused_and_the_run_goes_on(tmp_path, ros_c
         "trajectory": [Parameter("planner.profile", value="teleport")],
         "drive": [Parameter("drive_mode", value="torque")],
     }
+    proc, _pids = _start_bringup(tmp_path, "--interactive")
     try:
         for name, params in bad.items():
             client = AsyncParameterClient(node, f"/crane/{name}")
@@ -461,14 +481,22 @@ def test_invalid_live_parameters_are_refused_and_the_run_goes_on(tmp_path, ros_c
                 v.double_value != p.value and v.string_value != p.value
                 for v, p in zip(values, params, strict=True)
             ), name
+        # the nodes were unaffected: the plant steps on, a simulated second more
+        last = stamps[0]
+        assert last > 0, "no state came while the values were set"
+        assert spin_until(executor, lambda: stamps[0] >= last + 1_000_000_000, 10.0)
+        os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C ends an interactive session
+        out, err = proc.communicate(timeout=120)
     finally:
+        if proc.poll() is None:
+            proc.kill()
         executor.shutdown()
         node.destroy_node()
-    out, err = proc.communicate(timeout=120)
-    assert proc.returncode == 0, err  # the nodes were unaffected: the run ended normally
+    assert proc.returncode == 0, err  # and it ended normally, summary and all
     assert "whole run" in out
 
 
+@LOCKSTEP_GROUP
 def test_closed_loop_in_wind_live_lockstep_equals_offline_to_the_bit(tmp_path):
     """The loop on (positioning), a noisy 20 Hz camera with latency, gusts: live = offline."""
     from crane_bringup.bag import read_messages

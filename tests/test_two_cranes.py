@@ -16,9 +16,9 @@ import pytest
 
 from crane_bringup.report import run_from_bag
 
-# Whole graphs as processes (four to six each): under pytest-xdist they run one at a time on
-# one worker (the group), as two at once on two cores missed bringup's connect timeout.
-pytestmark = [pytest.mark.integration, pytest.mark.xdist_group("process-graphs")]
+# Lockstep, checked step for step against the offline run: it holds however slow the host
+# is, so it runs beside the other process graphs (tests/test_bringup.py's LOCKSTEP_GROUP).
+pytestmark = [pytest.mark.integration, pytest.mark.xdist_group("lockstep-graphs")]
 
 BIN = Path(sys.executable).parent
 CRANES = {"/crane": ("paper-000", "zvd"), "/crane2": ("paper-000", "none")}
