@@ -26,10 +26,11 @@ description: an empty speed-mode crane for the operator (interactive test)
 duration: 60.0
 drive_mode: speed
 shaper: {kind: zvd}
-params:  # a short rope and a brisk trolley: each ramp takes about 4 s, not 12
+params:  # a short rope (sway period 2.2 s) and a brisk trolley: each ramp takes about 4.5 s
   crane.trolley_max_speed: 1.0
-  crane.trolley_max_accel: 0.5
-initial: {trolley_position: -15.0, rope_length: 2.5}
+  crane.trolley_max_accel: 0.4  # the load's lean while accelerating: a / g = 0.04 rad
+  crane.rope_min: 1.0
+initial: {trolley_position: -15.0, rope_length: 1.2}
 timeline:
   - {t: 0.0, joystick: {trolley: 1.0, enable: true}}   # ignored by --interactive
 """
