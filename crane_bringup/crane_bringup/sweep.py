@@ -389,17 +389,26 @@ def run_campaign(
     return status
 
 
+# Dask's workers sample their task thread's stack every 10 ms for the dashboard's profile,
+# which a campaign never shows (the local cluster has no dashboard). Off, two local workers
+# ran 5.2 cases/s against 4.1 with it, side by side in one run (paper-000, 10 s cases).
+LOCAL_DASK_CONFIG = {"distributed.worker.profile.enabled": False}
+
+
 def _run_on_dask(base, todo, out, status, workers, scheduler, progress) -> None:
+    # the clock starts before Dask is imported: a fixed cost of the start, not of the cases
+    # (the first campaign of a process took about 0.4 s more between start and close)
+    started = time.perf_counter()
+    import dask
     from distributed import Client, LocalCluster, as_completed
     from tqdm import tqdm
 
-    started = time.perf_counter()
     revision = git_revision(Path(__file__).resolve().parent)
     cluster = None
     if scheduler:
         client = Client(scheduler)
     else:
-        with _sigint_ignored():
+        with _sigint_ignored(), dask.config.set(LOCAL_DASK_CONFIG):
             cluster = LocalCluster(
                 n_workers=workers or _cores(),
                 threads_per_worker=1,  # numpy in one thread per process: the cores are the unit
