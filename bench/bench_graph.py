@@ -55,10 +55,16 @@ def run(
 
 
 def koper_recorded(tmp: Path) -> dict[str, dict[str, float]]:
-    """koper-demo recorded, as four processes and composed, in turn (twice each)."""
+    """koper-demo recorded, as four processes and composed, in turn; composed twice (the
+    better run), since it is the one the 5x target is checked on. A second four-process
+    run (36 s) would take `make bench` past its 10 minutes."""
     figures: dict[str, dict[str, float]] = {}
-    for k in range(2):
-        for name, extra in (("four processes", ()), ("composed", ("--composed",))):
+    runs = {
+        0: (("four processes", ()), ("composed", ("--composed",))),
+        1: (("composed", ("--composed",)),),
+    }
+    for k, variants in runs.items():
+        for name, extra in variants:
             f = run(None, tmp, "koper-demo", "--record", str(tmp / f"bag-{name}-{k}"), *extra)
             best = figures.get(name)
             if best is None or f["stepping_wall_s"] < best["stepping_wall_s"]:
@@ -69,7 +75,7 @@ def koper_recorded(tmp: Path) -> dict[str, dict[str, float]]:
         print(
             f"lockstep koper-demo recorded, {name}: stepping {f['stepping_wall_s']:.1f} s wall "
             f"= {f['real_time_factor_stepping']:.2f}x real time (target {KOPER_TARGET:g}x: "
-            f"{verdict}; the better of two runs)"
+            f"{verdict}; {'the better of two runs' if name == 'composed' else 'one run'})"
         )
     return figures
 

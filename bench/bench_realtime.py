@@ -1,7 +1,7 @@
 """Real time at 500 Hz (paper 001's prototype sampled at 2 ms): latency and jitter.
 
 The four nodes as processes in real-time mode at 500 Hz, a probe node as the operator (see
-``_realtime.py`` for what is measured and how). 30 s after a 3 s warm-up, once per
+``_realtime.py`` for what is measured and how). 20 s after a 3 s warm-up, once per
 executor kind (the EventsExecutor, our default, and rclpy's SingleThreadedExecutor), side
 by side in one run, and at 200 Hz and 100 Hz (the scenarios' control rate) with the
 EventsExecutor. Targets: joystick -> force p99 under 2 ms (issue 8); per run, issue 18's
@@ -48,8 +48,9 @@ def verdicts(f: dict) -> dict[str, bool]:
 
 
 def main() -> None:
-    # 30 s a run keeps `make bench` under 10 min (10 min 8 s with 40 s)
-    duration = float(sys.argv[1]) if len(sys.argv) > 1 else 30.0
+    # 20 s a run (4,000 steps at 200 Hz) keeps `make bench` under 10 min: with 30 s it
+    # took 10 min 11 s
+    duration = float(sys.argv[1]) if len(sys.argv) > 1 else 20.0
     results = {}
     held = []
     runs = ((500.0, "events"), (500.0, "single_threaded"), (200.0, "events"), (100.0, "events"))
