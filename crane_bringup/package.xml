@@ -12,6 +12,7 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-pandas</exec_depend>
+  <exec_depend>python3-dask</exec_depend>
   <exec_depend>python3-distributed</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-foxglove-sdk-pip</exec_depend>

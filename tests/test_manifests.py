@@ -25,6 +25,7 @@ ROSDEP = {
     "yaml": "python3-yaml",
     "matplotlib": "python3-matplotlib",
     "pandas": "python3-pandas",
+    "dask": "python3-dask",
     "distributed": "python3-distributed",
     "tqdm": "python3-tqdm",
     "foxglove": "python3-foxglove-sdk-pip",
