@@ -59,11 +59,8 @@ def koper_recorded(tmp: Path) -> dict[str, dict[str, float]]:
     better run), since it is the one the 5x target is checked on. A second four-process
     run (36 s) would take `make bench` past its 10 minutes."""
     figures: dict[str, dict[str, float]] = {}
-    runs = {
-        0: (("four processes", ()), ("composed", ("--composed",))),
-        1: (("composed", ("--composed",)),),
-    }
-    for k, variants in runs.items():
+    four, composed = ("four processes", ()), ("composed", ("--composed",))
+    for k, variants in enumerate(((four, composed), (composed,))):
         for name, extra in variants:
             f = run(None, tmp, "koper-demo", "--record", str(tmp / f"bag-{name}-{k}"), *extra)
             best = figures.get(name)
