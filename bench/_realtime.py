@@ -1,6 +1,6 @@
 """The real-time graph under a probe: latency, period jitter, lost messages, memory.
 
-Shared by ``bench_realtime.py`` (60 s) and ``soak.py`` (10 min). Starts plant, shaper,
+Shared by ``bench_realtime.py`` (20 s a rate) and ``soak.py`` (10 min). Starts plant, shaper,
 trajectory and drive as processes (as crane-bringup does) in real-time mode at
 ``rate_hz``, crane at rest with a 20 m rope, and runs a probe node in this process that is
 the operator:

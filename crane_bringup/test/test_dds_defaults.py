@@ -56,6 +56,15 @@ def test_the_profile_is_the_default_participant_with_a_longer_start_up_announcem
     assert 1.5 <= count * period_s <= 5.0
 
 
+def _env_with_profile(profile: str) -> dict[str, str]:
+    """This environment with ``profile`` as the one Fast DDS profiles file."""
+    env = dict(os.environ)
+    for var in FASTDDS_PROFILE_VARS:
+        env.pop(var, None)
+    env["FASTRTPS_DEFAULT_PROFILES_FILE"] = profile
+    return env
+
+
 def _node_output(profile: str) -> str:
     """Start and stop one rclpy node with ``profile`` as Fast DDS's profiles file; return
     what it printed (Fast DDS logs its errors to stdout), without colours."""
@@ -63,12 +72,12 @@ def _node_output(profile: str) -> str:
         "import rclpy; rclpy.init(); n = rclpy.create_node('dds_profile_check'); "
         "n.destroy_node(); rclpy.shutdown()"
     )
-    env = dict(os.environ)
-    for var in FASTDDS_PROFILE_VARS:
-        env.pop(var, None)
-    env["FASTRTPS_DEFAULT_PROFILES_FILE"] = profile
     done = subprocess.run(
-        [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=60
+        [sys.executable, "-c", code],
+        env=_env_with_profile(profile),
+        capture_output=True,
+        text=True,
+        timeout=60,
     )
     assert done.returncode == 0, done.stderr
     return re.sub(r"\x1b\[[0-9;]*m", "", done.stdout + done.stderr)
@@ -112,11 +121,9 @@ def test_a_killed_process_s_reader_is_given_up_after_the_lease(ros_context, spin
         "n = rclpy.create_node('lease_victim'); "
         "n.create_subscription(String, '/lease_check', lambda m: None, 10); rclpy.spin(n)"
     )
-    env = dict(os.environ)
-    for var in FASTDDS_PROFILE_VARS:
-        env.pop(var, None)
-    env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(fastdds_profile_file())
-    victim = subprocess.Popen([sys.executable, "-c", code], env=env)
+    victim = subprocess.Popen(
+        [sys.executable, "-c", code], env=_env_with_profile(str(fastdds_profile_file()))
+    )
     node = Node("lease_watch", context=ros_context)
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(node)
