@@ -37,6 +37,10 @@ $(STAMPS)/packages: $(STAMPS)/interfaces $(PKG_META) tools/ament_symlink_install
 	$(PY) -m pip install -q --no-build-isolation --no-deps --config-settings editable_mode=compat \
 		$(foreach p,$(PY_PACKAGES),-e ./$(p))
 	$(PY) tools/ament_symlink_install.py $(PY_PACKAGES)
+	@# what an install does (pip and colcon compile what they install): an editable package
+	@# is compiled by nobody, and with PYTHONDONTWRITEBYTECODE set (this machine class sets it)
+	@# each of a run's processes compiled our modules anew, 0.05-0.09 s of CPU each
+	$(PY) -m compileall -q $(foreach p,$(PY_PACKAGES),$(p)/$(p))
 	@# a colcon workspace holding this clone must not find the venv's links to our manifests
 	@mkdir -p $(BUILD) && touch $(VENV)/COLCON_IGNORE $(BUILD)/COLCON_IGNORE
 	@touch $@

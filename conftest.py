@@ -15,7 +15,7 @@ from collections.abc import Callable, Iterator
 
 import pytest
 
-from crane_bringup.paths import use_dds_defaults
+from crane_bringup.paths import use_dds_defaults, use_math_defaults
 
 # Domains 1..100: Fast DDS maps a domain to UDP ports 7400 + 250 * id, and ids above ~101
 # collide with the Linux ephemeral port range.
@@ -25,6 +25,9 @@ if "ROS_DOMAIN_ID" not in os.environ:
 # Discovery on this machine, and the DDS profile crane-bringup gives its nodes
 # (crane_bringup/dds/fastdds.xml), so the tests' own nodes find a graph as fast as it forms.
 use_dds_defaults()
+# One BLAS thread a process, as crane-bringup gives its nodes (paths.use_math_defaults); the
+# xdist workers are started after this, so they have it too.
+use_math_defaults()
 
 
 def _worker_domain(run_domain: int, worker: int) -> int:

@@ -14,6 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from crane_bringup.paths import MATH_DEFAULTS
+
 # Whole graphs as processes (four to six each): under pytest-xdist they run one at a time on
 # one worker (the group). Lockstep runs whose checks hold however slow the host is (the bag
 # equals the offline run, step for step) are a second group, LOCKSTEP_GROUP.
@@ -108,8 +110,9 @@ def _assert_one_message_per_step(counts: dict[str, int], duration_s: int = 30) -
     """At 100 Hz: one message per step, t = 0 .. duration_s, on every control topic (the
     plant holds at the end, pause_at); the joystick of the step after the last may be out."""
     steps = 100 * duration_s + 1
-    for topic in EXPECTED_TOPICS - {"/crane/joystick"}:
-        assert counts[topic] == steps, (topic, counts[topic])
+    # every topic's count in the message: which topics lost what tells where it was lost
+    counted = {t: counts.get(t) for t in sorted(EXPECTED_TOPICS - {"/crane/joystick"})}
+    assert all(n == steps for n in counted.values()), (steps, counted)
     assert steps <= counts["/crane/joystick"] <= steps + 1
 
 
@@ -200,7 +203,8 @@ def _start_bringup(
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
-        env=os.environ.copy(),
+        # without the tests' own OPENBLAS_NUM_THREADS (conftest.py): bringup sets it
+        env={k: v for k, v in os.environ.items() if k not in MATH_DEFAULTS},
         start_new_session=True,  # its own process group, as a terminal's job is
     )
     deadline = time.monotonic() + 60
@@ -363,9 +367,14 @@ def test_ctrl_c_to_the_whole_group_stops_every_node_cleanly(tmp_path, mode):
     sends its own SIGINT to each node too). Before, nodes aborted inside the EventsExecutor
     ("Fatal Python error: Aborted") and the recorder could die inside bag.close()."""
     bag, logs = tmp_path / "bag", tmp_path / "logs"
-    proc, _ = _start_bringup(
+    proc, pids = _start_bringup(
         tmp_path, mode, "--record", str(bag), "--keep-logs", str(logs), scenario="koper-demo"
     )
+    # each node's environment, checked once the group has stopped (a failed check must not
+    # leave the graph running)
+    environs = {
+        n: Path(f"/proc/{pid}/environ").read_bytes().split(b"\0") for n, pid in pids.items()
+    }
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:  # mid-run: the bag has its first flushes
         mcap_files = list(bag.glob("*.mcap"))
@@ -388,6 +397,8 @@ def test_ctrl_c_to_the_whole_group_stops_every_node_cleanly(tmp_path, mode):
     data = json.loads(info.stdout)
     assert data["closed_cleanly"]
     assert data["topics"]["/crane/trolley_state"]["count"] > 0  # what came before the stop
+    for name, environ in environs.items():  # bringup gave each node the math defaults
+        assert all(f"{k}={v}".encode() in environ for k, v in MATH_DEFAULTS.items()), name
 
 
 @pytest.mark.parametrize("damage", ["truncate", "garbage", "missing", "corrupt"])

@@ -443,6 +443,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"crane-bringup: {exc}", file=sys.stderr)
         return EXIT_USAGE
     paths.use_dds_defaults()  # before rclpy starts: the nodes inherit it
+    paths.use_math_defaults()
     from crane_common.ros import stop_on_signals  # rclpy: loaded only once a run starts
 
     stop_flag = stop_on_signals()

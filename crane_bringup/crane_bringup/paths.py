@@ -50,6 +50,25 @@ def use_dds_defaults(environ: MutableMapping[str, str] | None = None) -> None:
         env[FASTDDS_PROFILE_VARS[0]] = str(fastdds_profile_file())
 
 
+#: what the crane's processes start with unless it is set: one OpenBLAS thread
+MATH_DEFAULTS = {"OPENBLAS_NUM_THREADS": "1"}
+
+
+def use_math_defaults(environ: MutableMapping[str, str] | None = None) -> None:
+    """Give the processes a run starts one BLAS thread each, unless the caller chose.
+
+    numpy's OpenBLAS starts a worker thread per core when it loads, and every process of
+    the graph loads it (the ROS message modules import numpy). The crane's linear algebra
+    is on 3x3 to 5x5 matrices, where threads only cost: each process spent about 0.125 s
+    more CPU on start-up with them (``import crane_drive.drive_node``, ten runs side by
+    side: 0.43 s against 0.31 s), on two cores shared with the lockstep ring. Read when
+    OpenBLAS loads, so set before the processes start (they inherit it).
+    """
+    env = os.environ if environ is None else environ
+    for name, value in MATH_DEFAULTS.items():
+        env.setdefault(name, value)
+
+
 def _installed_yaml(folder: str, what: str, name_or_path: str) -> Path:
     """A YAML file by path, or by its installed name in ``share/crane_bringup/<folder>``."""
     candidate = Path(name_or_path)

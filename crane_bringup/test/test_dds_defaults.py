@@ -1,4 +1,4 @@
-"""The DDS defaults crane-bringup gives the processes it starts (crane_bringup.paths)."""
+"""The DDS and math defaults crane-bringup gives the processes it starts (crane_bringup.paths)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,12 @@ import xml.etree.ElementTree as ET
 
 import pytest
 
-from crane_bringup.paths import FASTDDS_PROFILE_VARS, fastdds_profile_file, use_dds_defaults
+from crane_bringup.paths import (
+    FASTDDS_PROFILE_VARS,
+    fastdds_profile_file,
+    use_dds_defaults,
+    use_math_defaults,
+)
 
 NS = {"f": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
 
@@ -140,3 +145,35 @@ def test_a_killed_process_s_reader_is_given_up_after_the_lease(ros_context, spin
             victim.kill()
         executor.shutdown()
         node.destroy_node()
+
+
+def test_the_math_defaults_give_one_blas_thread_and_keep_what_the_user_set():
+    env: dict[str, str] = {}
+    use_math_defaults(env)
+    assert env == {"OPENBLAS_NUM_THREADS": "1"}
+    own = {"OPENBLAS_NUM_THREADS": "4"}
+    use_math_defaults(own)
+    assert own == {"OPENBLAS_NUM_THREADS": "4"}
+
+
+def _threads_after_numpy(blas_threads: str | None) -> int:
+    """Threads of a fresh python that imported numpy, with OPENBLAS_NUM_THREADS so."""
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    if blas_threads is None:
+        use_math_defaults(env)
+    else:
+        env["OPENBLAS_NUM_THREADS"] = blas_threads
+    out = subprocess.run(
+        [sys.executable, "-c", "import os, numpy; print(len(os.listdir('/proc/self/task')))"],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return int(out.stdout)
+
+
+def test_numpy_s_blas_reads_the_variable_the_defaults_set():
+    """The variable is the one this numpy's OpenBLAS reads: with it, no worker threads."""
+    assert _threads_after_numpy(None) == 1
+    assert _threads_after_numpy("2") == 2
