@@ -18,6 +18,13 @@
   0.9 ms, and the lockstep graph ran at 2.2-2.5x real time instead of 3.2x, for the 20 s after
   a stage was SIGKILLed. Four seconds still outlast a process stopped for a second
   (tests/test_bringup.py's stalled recorder) several times over.
+
+  And every writer sends a heartbeat every 0.5 s (Fast DDS's default: 3 s). A reliable
+  reader that missed samples (its shared-memory queue full while its process was stopped
+  or starved) asks for them only when a heartbeat comes, and the control writers keep 1000
+  samples, about 2.2 s of the lockstep ring: with a 3-s heartbeat they could be gone by
+  then. A recorder stopped for 2 s lost 3 to 324 messages of a topic in each of 3 runs with
+  the default, nothing in 4 runs with 0.5 s; the ring's speed and CPU were the same.
 -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <participant profile_name="crane_participant" is_default_profile="true">
@@ -34,4 +41,9 @@
       </builtin>
     </rtps>
   </participant>
+  <data_writer profile_name="crane_writer" is_default_profile="true">
+    <times>
+      <heartbeatPeriod><sec>0</sec><nanosec>500000000</nanosec></heartbeatPeriod>
+    </times>
+  </data_writer>
 </profiles>

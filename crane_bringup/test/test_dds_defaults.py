@@ -61,6 +61,20 @@ def test_the_profile_is_the_default_participant_with_a_longer_start_up_announcem
     assert 1.5 <= count * period_s <= 5.0
 
 
+def test_every_writer_sends_a_heartbeat_every_half_second():
+    """Fast DDS's 3-s default let a recorder stopped for 2 s lose messages: it asks for what
+    it missed only at a heartbeat, by when the writers' 1000 samples had moved on."""
+    root = ET.parse(fastdds_profile_file()).getroot()
+    [writer] = root.findall("f:data_writer", NS)
+    assert writer.get("is_default_profile") == "true"
+    period = writer.find("f:times/f:heartbeatPeriod", NS)
+    assert period is not None
+    period_s = int(period.findtext("f:sec", namespaces=NS)) + 1e-9 * int(
+        period.findtext("f:nanosec", namespaces=NS)
+    )
+    assert 0.05 <= period_s <= 0.5
+
+
 def _env_with_profile(profile: str) -> dict[str, str]:
     """This environment with ``profile`` as the one Fast DDS profiles file."""
     env = dict(os.environ)
