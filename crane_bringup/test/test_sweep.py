@@ -213,6 +213,13 @@ def test_a_worker_killed_mid_campaign_loses_no_case(tmp_path, capsys):
     pd.testing.assert_frame_equal(_metrics(killed), _metrics(reference))
 
 
+#: run argv[1:] with SIGINT at its default disposition (it survives the exec)
+_DEFAULT_SIGINT_THEN_EXEC = (
+    "import os, signal, sys; signal.signal(signal.SIGINT, signal.SIG_DFL); "
+    "os.execv(sys.argv[1], sys.argv[1:])"
+)
+
+
 @pytest.mark.slow  # a Dask LocalCluster of worker processes
 def test_ctrl_c_keeps_the_finished_cases_and_resume_runs_only_the_rest(tmp_path):
     """Ctrl-C as a terminal sends it (SIGINT to the whole process group) once the first row
@@ -235,8 +242,12 @@ def test_ctrl_c_keeps_the_finished_cases_and_resume_runs_only_the_rest(tmp_path)
         *("--vary", "sim.rope_length_bias=-0.1,0.1"),
         *("--workers", "2", "--no-progress", "--out", str(out)),
     ]
+    # SIGINT at its default first, as in a terminal's foreground job: a suite run in the
+    # background of a non-interactive shell has it ignored, the child would inherit that
+    # (Python keeps an ignored SIGINT ignored) and the campaign would run to its end
+    job = [sys.executable, "-c", _DEFAULT_SIGINT_THEN_EXEC, *args]
     proc = subprocess.Popen(
-        args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+        job, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
     )
     try:
         while proc.poll() is None and not list((out / "cases").glob("*.json")):

@@ -218,13 +218,15 @@ def test_invalid_parameters_are_refused_with_a_reason(ros_context):
 
 
 def test_a_lockstep_plant_whose_drive_goes_silent_quick_stops_and_runs_on(ros_context, spin_until):
-    # 20 kN for 3 s, then the drive answers no more.
+    # 20 kN for 3 s, then the drive answers no more. A timeout of 0.5 s, ten times the
+    # 0.05 s this test had: under a loaded make test an answer of the steps before the
+    # silence once took longer than 0.05 s, and those timeouts were counted too (6, not 3).
     states, _sway, counters = _run_lockstep(
         ros_context,
         spin_until,
         1800,
         force_of_step=lambda k: 20_000.0 if k < 300 else None,
-        lockstep_timeout=0.05,
+        lockstep_timeout=0.5,
     )
     v = [s.trolley_velocity for s in states]
     assert v[299] > 0.5  # moving when the drive went silent
