@@ -127,6 +127,7 @@ def run(
 
     os.environ.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().randint(1, 100)))
     paths.use_dds_defaults()
+    paths.use_math_defaults()  # the nodes start as crane-bringup starts them
     rng = random.Random(7)
     work = Path(tempfile.mkdtemp(prefix="crane-realtime-"))
     params = _params_file(work / "realtime.yaml", rate_hz, executor, plant)
