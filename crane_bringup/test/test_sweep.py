@@ -179,13 +179,16 @@ def test_a_worker_killed_mid_campaign_loses_no_case(tmp_path, capsys):
     killed, reference = tmp_path / "killed", tmp_path / "reference"
     rows_at_kill: list[int] = []
     stop = threading.Event()
-    with (
-        LocalCluster(
-            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
-        ) as cluster,
-        Client(cluster) as client,
-    ):
-        victim = sorted(client.run(os.getpid).values())[0]
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        # The test's own client is closed while the campaign runs, so that crane-sweep's is
+        # the only one in this process, as it is for a user. With both open, the gather
+        # of a row that the kill cut off once failed inside distributed instead of being
+        # retried ("RuntimeError: <asyncio.locks.Event ...> is bound to a different event
+        # loop", in a loaded make test).
+        with Client(cluster) as client:
+            victim = sorted(client.run(os.getpid).values())[0]
 
         def kill_after_the_first_row() -> None:
             cases = killed / "cases"
@@ -206,7 +209,8 @@ def test_a_worker_killed_mid_campaign_loses_no_case(tmp_path, capsys):
         assert code == 0, capsys.readouterr().err
         assert rows_at_kill and rows_at_kill[0] < 6  # killed while cases were still to run
         assert not pid_alive(victim)
-        assert victim not in client.run(os.getpid).values()  # the nanny's new process
+        with Client(cluster) as client:
+            assert victim not in client.run(os.getpid).values()  # the nanny's new process
     assert main([*args, "--workers", "1", "--out", str(reference)]) == 0
     table = pd.read_parquet(killed / "results.parquet")
     assert len(table) == 6 and not table["error"].astype(bool).any()
