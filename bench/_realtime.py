@@ -108,8 +108,13 @@ def run(
     rate_hz: float = 500.0,
     executor: str = "events",
     plant: dict[str, Any] | None = None,
+    rt_priority: int = 0,
 ) -> dict:
-    """Run the real-time graph for ``duration_s`` wall seconds after warm-up; the figures."""
+    """Run the real-time graph for ``duration_s`` wall seconds after warm-up; the figures.
+
+    ``rt_priority`` (1-99): the four stages run SCHED_FIFO at it, as with crane-bringup's
+    ``--rt-priority``; the probe stays at the normal priority, as the recorder does.
+    """
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.context import Context
@@ -190,7 +195,8 @@ def run(
     rss: dict[str, dict[str, float | None]] = {}
     try:
         for n in nodes:
-            sup.start(n.name, [str(bin_dir / n.executable), *ros_args], dict(os.environ))
+            argv = [str(bin_dir / n.executable), *ros_args]
+            sup.start(n.name, argv, dict(os.environ), fifo_priority=rt_priority)
         deadline = time.monotonic() + 60.0
         while not (
             node.count_publishers("/crane/drive_force") >= 1

@@ -1,12 +1,12 @@
 """Real time at 500 Hz (paper 001's prototype sampled at 2 ms): latency and jitter.
 
 The four nodes as processes in real-time mode at 500 Hz, a probe node as the operator (see
-``_realtime.py`` for what is measured and how). 20 s after a 3 s warm-up, once per
-executor kind (the EventsExecutor, our default, and rclpy's SingleThreadedExecutor), side
-by side in one run, and at 200 Hz and 100 Hz (the scenarios' control rate) with the
-EventsExecutor. Targets: joystick -> force p99 under 2 ms (issue 8); per run, issue 18's
-late steps under 1 %, every step answered and state -> force p99 under 2 ms, and the
-highest rate that passes all three.
+``_realtime.py`` for what is measured and how). 20 s after a 3 s warm-up, at the normal
+priority and with the stages under SCHED_FIFO (crane-bringup's ``--rt-priority``), side by
+side in one run, and at 200 Hz and 100 Hz (the scenarios' control rate) at the normal
+priority; the EventsExecutor throughout. Targets: joystick -> force p99 under 2 ms
+(issue 8); per run, issue 18's late steps under 1 %, every step answered and state ->
+force p99 under 2 ms, and the highest rate that passes all three, for each priority.
 
 Prints the figures and writes bench/results/bench_realtime.json.
 Run: ``.venv/bin/python bench/bench_realtime.py [SECONDS]``.
@@ -47,24 +47,44 @@ def verdicts(f: dict) -> dict[str, bool]:
     return checks
 
 
+#: the SCHED_FIFO priority of the stages in the ``--rt-priority`` runs (crane-bringup's flag)
+RT_PRIORITY = 10
+
+
 def main() -> None:
     # 20 s a run (4,000 steps at 200 Hz) keeps `make bench` under 10 min: with 30 s it
     # took 10 min 11 s
     duration = float(sys.argv[1]) if len(sys.argv) > 1 else 20.0
     results = {}
-    held = []
-    runs = ((500.0, "events"), (500.0, "single_threaded"), (200.0, "events"), (100.0, "events"))
-    for rate, executor in runs:
-        figures = _realtime.run(duration, rate, executor)
-        _realtime.print_figures(f"real-time graph, {executor}", figures)
-        figures["issue_18"] = verdicts(figures)
-        if executor == "events" and all(figures["issue_18"].values()):
-            held.append(rate)
-        results[f"{executor}@{rate:g}Hz"] = figures
-    print(
-        "highest rate held (EventsExecutor, every check passed): "
-        + (f"{max(held):g} Hz" if held else "none of 500, 200 and 100 Hz")
+    held: dict[str, list[float]] = {"normal priority": [], f"--rt-priority {RT_PRIORITY}": []}
+    # (rate [Hz], executor, SCHED_FIFO priority of the stages; 0: the normal priority).
+    # rclpy's SingleThreadedExecutor at 500 Hz (99.9 % late, issue 8's comparison) gave its
+    # place to the stages under SCHED_FIFO, so that `make bench` keeps its time.
+    runs = (
+        (500.0, "events", 0),
+        (500.0, "events", RT_PRIORITY),
+        (200.0, "events", 0),
+        (100.0, "events", 0),
     )
+    for rate, executor, priority in runs:
+        figures = _realtime.run(duration, rate, executor, rt_priority=priority)
+        label = f"--rt-priority {priority}" if priority else "normal priority"
+        _realtime.print_figures(f"real-time graph, {executor}, {label}", figures)
+        figures["issue_18"] = verdicts(figures)
+        figures["rt_priority"] = priority
+        if all(figures["issue_18"].values()):
+            held[label].append(rate)
+        results[f"{executor}@{rate:g}Hz" + (f"+fifo{priority}" if priority else "")] = figures
+    for label, rates in held.items():
+        tried = sorted({r for r, _, p in runs if (p != 0) == label.startswith("--")}, reverse=True)
+        print(
+            f"highest rate held ({label}, every check passed): "
+            + (
+                f"{max(rates):g} Hz"
+                if rates
+                else f"none of {', '.join(f'{r:g}' for r in tried)} Hz"
+            )
+        )
     out = Path(__file__).parent / "results"
     out.mkdir(exist_ok=True)
     (out / "bench_realtime.json").write_text(json.dumps(results, indent=2))

@@ -361,15 +361,26 @@ def test_recorder_killed_with_sigkill_leaves_a_readable_bag(tmp_path):
     assert counts["/crane/trolley_state"] == data["topics"]["/crane/trolley_state"]["count"]
 
 
-@pytest.mark.parametrize("mode", ["--lockstep", "--real-time"])
+@pytest.mark.parametrize(
+    "mode",
+    [("--lockstep",), ("--real-time", "--rt-priority", "10")],
+    ids=["lockstep", "real-time-rt-priority"],
+)
 def test_ctrl_c_to_the_whole_group_stops_every_node_cleanly(tmp_path, mode):
     """What a terminal does: SIGINT to every process of the job at once (the bringup then
     sends its own SIGINT to each node too). Before, nodes aborted inside the EventsExecutor
-    ("Fatal Python error: Aborted") and the recorder could die inside bag.close()."""
+    ("Fatal Python error: Aborted") and the recorder could die inside bag.close().
+
+    The real-time run asks for SCHED_FIFO for its stages (``--rt-priority``): they have it
+    where this machine grants it (as root, say), the recorder never; where it is refused,
+    bringup says so and the run goes on."""
+    from crane_bringup.supervisor import runs_fifo
+
     bag, logs = tmp_path / "bag", tmp_path / "logs"
     proc, pids = _start_bringup(
-        tmp_path, mode, "--record", str(bag), "--keep-logs", str(logs), scenario="koper-demo"
+        tmp_path, *mode, "--record", str(bag), "--keep-logs", str(logs), scenario="koper-demo"
     )
+    fifo = {name: runs_fifo(pid) for name, pid in pids.items()}
     # each node's environment, checked once the group has stopped (a failed check must not
     # leave the graph running)
     environs = {
@@ -399,6 +410,19 @@ def test_ctrl_c_to_the_whole_group_stops_every_node_cleanly(tmp_path, mode):
     assert data["topics"]["/crane/trolley_state"]["count"] > 0  # what came before the stop
     for name, environ in environs.items():  # bringup gave each node the math defaults
         assert all(f"{k}={v}".encode() in environ for k, v in MATH_DEFAULTS.items()), name
+    stages = {"plant", "shaper", "trajectory", "drive"}
+    assert stages <= set(fifo)
+    if "--rt-priority" in mode and _fifo_granted():
+        assert {n for n, on in fifo.items() if on} == stages, fifo
+    else:
+        assert not any(fifo.values()), fifo
+    assert ("refused SCHED_FIFO" in err) == ("--rt-priority" in mode and not _fifo_granted())
+
+
+def _fifo_granted() -> bool:
+    """Whether this machine lets a process of ours ask for SCHED_FIFO at priority 10."""
+    ask = "import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(10))"
+    return subprocess.run([sys.executable, "-c", ask], capture_output=True).returncode == 0
 
 
 @pytest.mark.parametrize("damage", ["truncate", "garbage", "missing", "corrupt"])

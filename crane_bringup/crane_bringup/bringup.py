@@ -2,7 +2,7 @@
 
     crane-bringup [SCENARIO] [--params FILE] [--record DIR] [--duration S] [--shaper KIND]
                   [--real-time | --lockstep | --interactive] [--namespace NS] [--no-compare]
-                  [--json FILE] [--foxglove [PORT]]
+                  [--json FILE] [--foxglove [PORT]] [--rt-priority N]
 
 Starts plant, shaper, trajectory and drive bridge each as its own process in the namespace
 (default ``/crane``) with parameters from the installed defaults, ``--params`` and the
@@ -55,7 +55,7 @@ from crane_bringup.scenario import (
     dump,
     load,
 )
-from crane_bringup.supervisor import Supervisor
+from crane_bringup.supervisor import Supervisor, runs_fifo
 
 CONNECT_TIMEOUT_S = 30.0
 CONNECT_POLL_S = 0.05  # how often the graph is asked whether it is connected [s, wall]
@@ -164,11 +164,13 @@ def run_graph(
     interactive: bool = False,
     foxglove_port: int | None = None,
     composed: bool = False,
+    rt_priority: int = 0,
 ) -> RunOutcome:
     """Run one scenario on a freshly started graph; always stops every process it started.
 
     ``interactive``: the player publishes no joystick, and the first Ctrl-C (``stop_flag``)
     ends the run as its end would (summary and all); a second one interrupts.
+    ``rt_priority`` (1-99; 0: off): the stages run SCHED_FIFO at that priority.
     """
     import rclpy
     from rclpy.context import Context
@@ -218,11 +220,24 @@ def run_graph(
                     str(foxglove_port),
                 ],
             )
+        # The stages (not the recorder or the Foxglove bridge, outside the control path)
         if composed:  # the four stages in one process (crane_bringup.composed)
-            sup.start(COMPOSED, [str(bin_dir / "crane-composed"), *ros_args], env)
+            stages = [
+                sup.start(COMPOSED, [str(bin_dir / "crane-composed"), *ros_args], env, rt_priority)
+            ]
         else:
-            for node in nodes:
-                sup.start(node.name, [str(bin_dir / node.executable), *ros_args], env)
+            stages = [
+                sup.start(node.name, [str(bin_dir / node.executable), *ros_args], env, rt_priority)
+                for node in nodes
+            ]
+        refused = [c.name for c in stages if rt_priority and not runs_fifo(c.process.pid)]
+        if refused:
+            print(
+                f"crane-bringup: WARNING: --rt-priority {rt_priority}: the system refused "
+                f"SCHED_FIFO to {', '.join(refused)} (it needs CAP_SYS_NICE or an rtprio "
+                "limit, limits.conf); they run at the normal priority",
+                file=sys.stderr,
+            )
         player = ScenarioPlayer(
             scenario,
             lockstep,
@@ -400,6 +415,16 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         "but a stage that dies takes the others with it",
     )
     p.add_argument(
+        "--rt-priority",
+        type=_rt_priority,
+        default=0,
+        metavar="N",
+        help="real time: run the stages SCHED_FIFO at priority N (1-99), as Linux real-time "
+        "control loops run, so that other work on the machine does not delay a step "
+        "(needs CAP_SYS_NICE or an rtprio limit; warns and goes on at the normal priority "
+        "without); not with --lockstep",
+    )
+    p.add_argument(
         "--foxglove",
         type=int,
         nargs="?",
@@ -408,7 +433,23 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         help="also serve the crane's topics to the Foxglove app (crane-foxglove, read-only, "
         f"127.0.0.1; default port {FOXGLOVE_PORT})",
     )
-    return p.parse_args(argv)
+    args = p.parse_args(argv)
+    if args.rt_priority and not (args.real_time or args.interactive):
+        # a lockstep ring runs flat out: under SCHED_FIFO it would starve the recorder and
+        # everything else on the machine of CPU
+        p.error("--rt-priority is for --real-time and --interactive runs, not lockstep")
+    return args
+
+
+def _rt_priority(text: str) -> int:
+    """A SCHED_FIFO priority, 1 to 99 (argparse type)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if not 1 <= value <= 99:
+        raise argparse.ArgumentTypeError(f"{value} is outside SCHED_FIFO's 1 to 99")
+    return value
 
 
 def scenario_from_args(args: argparse.Namespace) -> Scenario:
@@ -475,6 +516,7 @@ def main(argv: list[str] | None = None) -> int:
                 interactive=args.interactive,
                 foxglove_port=args.foxglove,
                 composed=args.composed,
+                rt_priority=args.rt_priority,
             )
             wall = time.monotonic() - started
             if outcome.exit_code != EXIT_OK:

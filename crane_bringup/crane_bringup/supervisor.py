@@ -14,6 +14,7 @@ import signal
 import subprocess
 import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -25,6 +26,29 @@ def _die_with_parent() -> None:  # runs in the child between fork and exec
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
     except OSError:
         pass  # not Linux: the supervisor's own stop() is then the only guard
+
+
+def _fifo(priority: int) -> Callable[[], None]:
+    """A child set-up that also asks for SCHED_FIFO at ``priority`` (1-99) before the exec,
+    so that every thread the process makes (its DDS threads too) inherits it. Refused (no
+    CAP_SYS_NICE, no rtprio limit), the child runs as it would have: the caller checks."""
+
+    def setup() -> None:
+        _die_with_parent()
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        except OSError:
+            pass
+
+    return setup
+
+
+def runs_fifo(pid: int) -> bool:
+    """Whether process ``pid`` runs under SCHED_FIFO."""
+    try:
+        return os.sched_getscheduler(pid) == os.SCHED_FIFO
+    except OSError:
+        return False
 
 
 @dataclass
@@ -41,7 +65,10 @@ class Supervisor:
         self.log_dir.mkdir(parents=True, exist_ok=True)
         self.children: dict[str, Child] = {}
 
-    def start(self, name: str, argv: list[str], env: dict[str, str] | None = None) -> Child:
+    def start(
+        self, name: str, argv: list[str], env: dict[str, str] | None = None, fifo_priority: int = 0
+    ) -> Child:
+        """Start ``name``; with ``fifo_priority`` (1-99) it is asked to run SCHED_FIFO."""
         log_path = self.log_dir / f"{name}.log"
         with log_path.open("wb") as log:
             process = subprocess.Popen(
@@ -50,7 +77,7 @@ class Supervisor:
                 stderr=subprocess.STDOUT,
                 stdin=subprocess.DEVNULL,
                 env=env,
-                preexec_fn=_die_with_parent,
+                preexec_fn=_fifo(fifo_priority) if fifo_priority else _die_with_parent,
                 # Its own process group: a terminal's Ctrl-C reaches the bringup only, which
                 # then stops the nodes in order (the recorder last) or, interactively, ends
                 # the session with its summary.

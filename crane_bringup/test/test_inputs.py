@@ -105,3 +105,24 @@ def test_limits_follow_the_scenarios_own_crane_parameters():
     del data["params"]
     with pytest.raises(ScenarioError, match="outside the crane's limits"):
         graph.check_inputs(parse(data), None, paths.default_params_file())
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--real-time", "--rt-priority", "0"], "0 is outside SCHED_FIFO's 1 to 99"),
+        (["--real-time", "--rt-priority", "high"], "'high' is not an integer"),
+        (["--rt-priority", "10"], "--rt-priority is for --real-time and --interactive runs"),
+    ],
+)
+def test_a_bad_rt_priority_is_refused_with_the_reason(args, message, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        bringup.parse_args(["paper-000", *args])
+    assert exit_info.value.code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_an_rt_priority_is_taken_for_real_time_and_interactive_runs():
+    assert bringup.parse_args(["paper-000", "--real-time", "--rt-priority", "99"]).rt_priority == 99
+    assert bringup.parse_args(["paper-000", "--interactive", "--rt-priority", "1"]).rt_priority == 1
+    assert bringup.parse_args(["paper-000"]).rt_priority == 0
