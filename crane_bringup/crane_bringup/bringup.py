@@ -303,7 +303,8 @@ def run_graph(
             if behind is not None:
                 warning = behind.check(player.plant_counters, time.monotonic())
                 if warning:
-                    print(f"crane-bringup: WARNING: {warning}", file=sys.stderr, flush=True)
+                    hint = "" if rt_priority else " (--rt-priority runs the stages SCHED_FIFO)"
+                    print(f"crane-bringup: WARNING: {warning}{hint}", file=sys.stderr, flush=True)
             return player.done or (interactive and stop_flag.is_set())
 
         with profiled("scenario_player"):  # the player is in the lockstep ring
