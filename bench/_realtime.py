@@ -112,8 +112,10 @@ def run(
 ) -> dict:
     """Run the real-time graph for ``duration_s`` wall seconds after warm-up; the figures.
 
-    ``rt_priority`` (1-99): the four stages run SCHED_FIFO at it, as with crane-bringup's
-    ``--rt-priority``; the probe stays at the normal priority, as the recorder does.
+    ``rt_priority`` (2-99): the four stages run SCHED_FIFO at it, as with crane-bringup's
+    ``--rt-priority``, and the probe one below it for the run: it times state -> force, and
+    at the normal priority its own wake-up behind every other process was in the figure
+    (p99 1.27 to 2.05 ms); at the stages' own priority it delayed them (1.44 % late once).
     """
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
@@ -142,6 +144,14 @@ def run(
     sup = Supervisor(work / "logs")
     bin_dir = Path(sys.executable).parent
     nodes = graph.graph_nodes()
+    # the probe's threads (DDS's too, made with the context below) inherit this thread's
+    # policy; it is put back after the run
+    scheduling = os.sched_getscheduler(0), os.sched_getparam(0)
+    if rt_priority > 1:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(rt_priority - 1))
+        except OSError:
+            pass  # refused: the stages are refused too, and the figures say so
     context = Context()
     rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
     probe = Probe()
@@ -259,6 +269,7 @@ def run(
         node.destroy_node()
         ex.shutdown()
         context.try_shutdown()
+        os.sched_setscheduler(0, *scheduling)
     return _figures(probe, rate_hz, duration_s, rss)
 
 
