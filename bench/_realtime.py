@@ -127,7 +127,7 @@ def run(
     from rclpy.signals import SignalHandlerOptions
 
     from crane_bringup import graph, paths
-    from crane_bringup.supervisor import Supervisor
+    from crane_bringup.supervisor import Supervisor, runs_fifo
     from crane_common.ros import CONTROL_QOS
     from crane_common.stamps import stamp_ns
     from crane_interfaces.msg import DriveForce, JoystickCommand, TrolleyState
@@ -231,6 +231,8 @@ def run(
             publish_joystick(0.0)
             ex.spin_once(timeout_sec=0.01)
         pids = sup.pids()
+        # what the system granted (crane-bringup's check): a refused run is no FIFO figure
+        fifo = {name: runs_fifo(pid) for name, pid in pids.items()}
         rss["start"] = {name: rss_mb(pid) for name, pid in pids.items()}
         rss["start"]["probe"] = rss_mb(os.getpid())
         measuring[0] = True
@@ -270,7 +272,10 @@ def run(
         ex.shutdown()
         context.try_shutdown()
         os.sched_setscheduler(0, *scheduling)
-    return _figures(probe, rate_hz, duration_s, rss)
+    figures = _figures(probe, rate_hz, duration_s, rss)
+    figures["rt_priority"] = rt_priority
+    figures["sched_fifo"] = fifo  # per process, whether it ran SCHED_FIFO
+    return figures
 
 
 def _figures(probe: Probe, rate_hz: float, duration_s: float, rss: dict) -> dict[str, Any]:
@@ -338,6 +343,9 @@ def _figures(probe: Probe, rate_hz: float, duration_s: float, rss: dict) -> dict
 def print_figures(title: str, f: dict[str, Any]) -> None:
     j, c, p = f["joystick_to_force_ms"], f["state_to_force_ms"], f["plant_period_ms"]
     print(f"{title}: {f['duration_s']:.0f} s at {f['rate_hz']:.0f} Hz real time")
+    refused = [name for name, on in f["sched_fifo"].items() if not on]
+    if f["rt_priority"] and refused:
+        print(f"  SCHED_FIFO refused to {', '.join(refused)}: these are normal-priority figures")
     print(
         f"  joystick -> force: median {j['median']:.2f} ms, p99 {j['p99']:.2f} ms, max "
         f"{j['max']:.2f} ms over {j['n']} toggles ({j['unanswered_toggles']} unanswered); "

@@ -51,12 +51,15 @@ def verdicts(f: dict) -> dict[str, bool]:
 RT_PRIORITY = 10
 
 
+def _label(priority: int) -> str:
+    return f"--rt-priority {priority}" if priority else "normal priority"
+
+
 def main() -> None:
     # 20 s a run (4,000 steps at 200 Hz) keeps `make bench` under 10 min: with 30 s it
     # took 10 min 11 s
     duration = float(sys.argv[1]) if len(sys.argv) > 1 else 20.0
     results = {}
-    held: dict[str, list[float]] = {"normal priority": [], f"--rt-priority {RT_PRIORITY}": []}
     # (rate [Hz], executor, SCHED_FIFO priority of the stages; 0: the normal priority).
     # rclpy's SingleThreadedExecutor at 500 Hz (99.9 % late, issue 8's comparison) gave its
     # place to the stages under SCHED_FIFO, so that `make bench` keeps its time.
@@ -66,24 +69,19 @@ def main() -> None:
         (200.0, "events", 0),
         (100.0, "events", 0),
     )
+    held: dict[int, list[float]] = {priority: [] for _, _, priority in runs}
     for rate, executor, priority in runs:
         figures = _realtime.run(duration, rate, executor, rt_priority=priority)
-        label = f"--rt-priority {priority}" if priority else "normal priority"
-        _realtime.print_figures(f"real-time graph, {executor}, {label}", figures)
+        _realtime.print_figures(f"real-time graph, {executor}, {_label(priority)}", figures)
         figures["issue_18"] = verdicts(figures)
-        figures["rt_priority"] = priority
         if all(figures["issue_18"].values()):
-            held[label].append(rate)
+            held[priority].append(rate)
         results[f"{executor}@{rate:g}Hz" + (f"+fifo{priority}" if priority else "")] = figures
-    for label, rates in held.items():
-        tried = sorted({r for r, _, p in runs if (p != 0) == label.startswith("--")}, reverse=True)
+    for priority, rates in held.items():
+        tried = ", ".join(f"{r:g}" for r, _, p in runs if p == priority)
         print(
-            f"highest rate held ({label}, every check passed): "
-            + (
-                f"{max(rates):g} Hz"
-                if rates
-                else f"none of {', '.join(f'{r:g}' for r in tried)} Hz"
-            )
+            f"highest rate held ({_label(priority)}, every check passed): "
+            + (f"{max(rates):g} Hz" if rates else f"none of {tried} Hz")
         )
     out = Path(__file__).parent / "results"
     out.mkdir(exist_ok=True)

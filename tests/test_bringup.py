@@ -412,11 +412,13 @@ def test_ctrl_c_to_the_whole_group_stops_every_node_cleanly(tmp_path, mode):
         assert all(f"{k}={v}".encode() in environ for k, v in MATH_DEFAULTS.items()), name
     stages = {"plant", "shaper", "trajectory", "drive"}
     assert stages <= set(fifo)
-    if "--rt-priority" in mode and _fifo_granted():
+    asked = "--rt-priority" in mode
+    granted = asked and _fifo_granted()
+    if granted:
         assert {n for n, on in fifo.items() if on} == stages, fifo
     else:
         assert not any(fifo.values()), fifo
-    assert ("refused SCHED_FIFO" in err) == ("--rt-priority" in mode and not _fifo_granted())
+    assert ("refused SCHED_FIFO" in err) == (asked and not granted)
 
 
 def _fifo_granted() -> bool:
