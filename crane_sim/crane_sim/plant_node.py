@@ -28,6 +28,12 @@ simulated time, so a run ends on the same step whatever the wall clock does.
 A NaN, infinite or out-of-range force is never applied: the last valid one is held and the
 rejection counted and reported on /diagnostics.
 
+The loop delay, from publishing ``trolley_state`` k to receiving the ``drive_force`` that
+answers it (the first one stamped k), is counted for every step and reported on
+/diagnostics as ``loop_delay_median_ms``, ``loop_delay_p99_ms`` and ``loop_delay_max_ms``
+since the plant started (:class:`crane_common.latency.DelayHistogram`): what the crane's
+own loop sees, which a tool subscribing both topics cannot time without its own wake-ups.
+
 All of that is :class:`crane_sim.stage.PlantStage` (which the offline runner steps too); the
 node holds the parameters, the topics and timers, the messages and markers, the logs and
 /diagnostics.
@@ -44,6 +50,7 @@ from rosgraph_msgs.msg import Clock
 from visualization_msgs.msg import Marker, MarkerArray
 
 from crane_common import crane as crane_desc
+from crane_common.latency import DelayHistogram
 from crane_common.ros import (
     CONTROL_PUB_QOS,
     CONTROL_QOS,
@@ -78,6 +85,8 @@ class PlantNode(Node):
         self._marker_pub = self.create_publisher(MarkerArray, "markers", 1)
         self.create_subscription(DriveForce, "drive_force", self._on_force, CONTROL_QOS)
         self._step_messages: tuple = ()  # (sway, state, true sway) of the last step, to re-send
+        self.loop_delay = DelayHistogram()  # trolley_state k published -> drive_force k in
+        self._awaiting: tuple[int, float] | None = None  # (stamp [ns], wall time sent [s])
         period = 1.0 / values["publish_rate"]
         self._rt_timer = wall_timer(self, period / values["real_time_factor"], self._on_rt_tick)
         self._lockstep_timer = wall_timer(self, WATCH_PERIOD_S, self._on_lockstep_watch)
@@ -145,8 +154,12 @@ class PlantNode(Node):
 
     # --- stepping ---------------------------------------------------------------------
     def _on_force(self, msg: DriveForce) -> None:
+        now = wall_now()
         force = Force(msg.trolley, msg.gantry, msg.hoist_rate, stamp_ns(msg.header.stamp))
-        answer = self.stage.on_force(force, wall_now())
+        if self._awaiting is not None and force.stamp_ns == self._awaiting[0]:
+            self.loop_delay.add(now - self._awaiting[1])
+            self._awaiting = None  # a repeated answer (to a re-send) is not a new delay
+        answer = self.stage.on_force(force, now)
         if answer.rejection:
             self.get_logger().warn(
                 f"drive force rejected ({answer.rejection}); holding the last valid one",
@@ -201,6 +214,7 @@ class PlantNode(Node):
         state, sway = output_messages(out, clock.clock, self._frame)
         self._sway_pub.publish(sway)  # first: a real-time drive answers on the state
         self._state_pub.publish(state)
+        self._awaiting = (step.stamp_ns, wall_now())
         true_sway = true_sway_message(step.true_sway, clock.clock, self._frame)
         self._true_pub.publish(true_sway)
         self._step_messages = (sway, state, true_sway)
@@ -240,7 +254,14 @@ class PlantNode(Node):
         return self.stage.counter_values()
 
     def _report(self):
-        return self.stage.report()
+        level, message, values = self.stage.report()
+        delay = self.loop_delay
+        for name, q in (("median", 0.5), ("p99", 0.99)):
+            value = delay.quantile(q)
+            values[f"loop_delay_{name}_ms"] = "" if value is None else f"{1e3 * value:.3f}"
+        values["loop_delay_max_ms"] = f"{1e3 * delay.max_s:.3f}" if delay.count else ""
+        values["loop_delay_steps"] = delay.count
+        return level, message, values
 
 
 def main(args: list[str] | None = None) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 
 import pytest
 from rclpy.executors import SingleThreadedExecutor
@@ -38,8 +39,15 @@ class Driver(Node):
     of some steps, as a reader not yet matched by DDS would.
     """
 
-    def __init__(self, context, force_of_step=None, drop: dict[int, int] | None = None) -> None:
+    def __init__(
+        self,
+        context,
+        force_of_step=None,
+        drop: dict[int, int] | None = None,
+        compute_s: float = 0.0,
+    ) -> None:
         super().__init__("driver", namespace="crane", context=context)
+        self._compute_s = compute_s  # how long it takes to answer, as a drive's step does
         self.states: list[TrolleyState] = []
         self.arrivals: dict[int, int] = {}  # per step index, how many times its state came
         self._drop = dict(drop or {})
@@ -70,16 +78,20 @@ class Driver(Node):
             return  # the drive is gone
         force = DriveForce(trolley=value)
         force.header.stamp = msg.header.stamp
+        if self._compute_s:
+            time.sleep(self._compute_s)  # the step's computation, not a wait on a condition
         self.pub.publish(force)
         self._last_force = force
 
 
-def _run_lockstep(context, spin_until, steps: int, force_of_step=None, drop=None, **params):
+def _run_lockstep(
+    context, spin_until, steps: int, force_of_step=None, drop=None, compute_s=0.0, **params
+):
     overrides = [Parameter("paused", value=True)] + [
         Parameter(k, value=v) for k, v in params.items()
     ]
     plant = PlantNode(context=context, parameter_overrides=overrides)
-    driver = Driver(context, force_of_step, drop)
+    driver = Driver(context, force_of_step, drop, compute_s)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(plant)
     executor.add_node(driver)
@@ -89,6 +101,8 @@ def _run_lockstep(context, spin_until, steps: int, force_of_step=None, drop=None
         plant.set_parameters([Parameter("paused", value=False)])
         assert spin_until(executor, lambda: len(driver.states) >= steps, 60.0)
         counters = plant.counters()
+        counters.update(plant._report()[2])  # as /diagnostics carries them
+        counters["loop_delay"] = plant.loop_delay
     finally:
         executor.shutdown()
         plant.destroy_node()
@@ -141,6 +155,10 @@ def test_a_step_left_unanswered_is_sent_again_and_the_run_is_unchanged(ros_conte
     assert c1["resent_steps"] >= 3 > c0["resent_steps"]
     assert c1["lockstep_timeouts"] == 0
     assert 0.1 < RESEND_AFTER_S < 1.0  # well inside the drive's 1 s lockstep_timeout
+    # The loop delay counts each step once, from its first send: step 5 waited for two
+    # re-sends, and a repeated answer is not a step of its own.
+    assert c1["loop_delay_steps"] == c1["forces_received"] - c1["repeated_forces"]
+    assert c1["loop_delay"].max_s >= 2 * RESEND_AFTER_S
 
 
 def test_lockstep_plant_holds_at_pause_at_and_when_paused(ros_context, spin_until):
@@ -258,6 +276,21 @@ def test_real_time_counts_the_steps_whose_force_missed_the_next_tick(ros_context
     assert counters["forces_received"] == 20
     assert counters["late_steps"] >= 60 - 20 - 1
     assert counters["lockstep_timeouts"] == 0  # real time: no barrier waits
+
+
+def test_the_plant_times_each_steps_loop_delay_and_reports_it(ros_context, spin_until):
+    """State k published -> force k received, as /diagnostics reports it: a drive that takes
+    4 ms to answer shows a 4-ms loop delay, not the 10-ms period between states."""
+    _states, _sway, counters = _run_lockstep(
+        ros_context, spin_until, 40, force_of_step=lambda k: 1_000.0, compute_s=0.004,
+        clock_mode="real_time",
+    )  # fmt: skip
+    delay = counters["loop_delay"]
+    assert delay.count >= 38  # every answered step (the last may still be in flight)
+    median, p99 = float(counters["loop_delay_median_ms"]), float(counters["loop_delay_p99_ms"])
+    assert 4.0 <= median < 9.0
+    assert median <= p99 <= float(counters["loop_delay_max_ms"])
+    assert counters["loop_delay_steps"] == delay.count
 
 
 def test_a_default_qos_subscriber_gets_the_current_state_not_old_ones(ros_context, spin_until):
