@@ -26,7 +26,13 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from crane_common.ros import make_executor, profiled, spin_until_stopped, stop_on_signals
+from crane_common.ros import (
+    freeze_start_up,
+    make_executor,
+    profiled,
+    spin_until_stopped,
+    stop_on_signals,
+)
 
 
 def stage_factories() -> list[Callable[[], Node]]:
@@ -50,6 +56,7 @@ def main(args: list[str] | None = None) -> int:
         executor = make_executor(nodes[0].get_parameter("executor").value)
         for node in nodes:
             executor.add_node(node)
+        freeze_start_up()
         with profiled("composed"):
             spin_until_stopped(executor, stop)
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import gc
 import signal
 import threading
 import time
@@ -464,6 +465,21 @@ def profiled(name: str) -> Iterator[None]:
         profiler.dump_stats(str(Path(out) / f"{name}.prof"))
 
 
+def freeze_start_up() -> None:
+    """Keep what start-up made out of every later garbage collection (``gc.freeze``).
+
+    Call once the node (its entities, tables and caches) is made, before it spins. The
+    modules, classes and tables a node loads at start-up live as long as the process, yet
+    CPython's full (oldest-generation) collection walked them all whenever it ran: 36,000
+    to 61,000 objects, 15 to 31 ms of the node's thread (timed with gc.callbacks in 500-Hz
+    real-time runs; the plant had one 11 s into a run), 8 to 15 periods of a 500-Hz loop
+    in which that stage answers nothing. Start-up's own garbage is collected first, so
+    nothing dead is kept.
+    """
+    gc.collect()
+    gc.freeze()
+
+
 def run(
     node_factory: Callable[[], Node], args: list[str] | None = None, executor_kind: str = ""
 ) -> None:
@@ -485,6 +501,7 @@ def run(
         )
         executor = make_executor(kind)
         executor.add_node(node)
+        freeze_start_up()
         with profiled(node.get_name()):
             spin_until_stopped(executor, stop)
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -1,0 +1,34 @@
+"""crane_common.ros.run: what every node's main() does before it spins."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+pytestmark = pytest.mark.integration
+
+# A node's main() as the stages have it, with the spin replaced by a report of the garbage
+# collector's state at the moment the spin would start.
+_MAIN = """
+import gc
+import rclpy.node
+from crane_common import ros
+
+def report(executor, stop):
+    print("frozen", gc.get_freeze_count(), "young", gc.get_count()[0], flush=True)
+
+ros.spin_until_stopped = report
+ros.run(lambda: rclpy.node.Node("freeze_probe"))
+"""
+
+
+def test_a_node_spins_with_its_start_up_frozen_out_of_the_collector():
+    """What start-up made (modules, classes, tables) is out of every later full collection,
+    which walked it all in 16 to 18 ms and held a 500-Hz loop up for 8 steps."""
+    run = subprocess.run([sys.executable, "-c", _MAIN], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0, run.stderr
+    words = run.stdout.split()
+    assert words[0] == "frozen" and int(words[1]) > 10_000, run.stdout  # rclpy alone is more
+    assert words[2] == "young" and int(words[3]) < 100, run.stdout  # collected just before
