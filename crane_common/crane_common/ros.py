@@ -319,6 +319,27 @@ class WriterGuard:
         self.foreign: list[str] = []  # the untrusted ones among them
         self.refused = 0
         self._matched: int | None = None  # DDS's count when the graph was last read
+        self._read_at: float | None = None  # when the graph was last read (watch's now) [s]
+
+    def watch(self, now_s: float, every_s: float = 1.0) -> list[str]:
+        """A timer's check: re-read the graph if it may say something new; the untrusted.
+
+        That is: DDS's count of writers changed since the last read, a writer is not named
+        yet, or ``every_s`` has passed (an intruder replaced by another between two
+        messages keeps the count). A graph read costs the node's thread about 0.33 ms a
+        topic: the drive's watch runs every 50 ms, and re-reading its two topics there each
+        time took 1.4 % of its thread, in which the 500-Hz states waited (cProfile).
+        """
+        due = (
+            self._read_at is None
+            or now_s - self._read_at >= every_s
+            or self._subscription.get_publisher_count() != self._matched
+            or any(UNNAMED_NODE in name for name in self.foreign)
+        )
+        if due:
+            self._read_at = now_s
+            return self.refresh()
+        return self.foreign
 
     def refresh(self) -> list[str]:
         """Re-read the graph; return the untrusted publishers (logged when they change)."""

@@ -30,6 +30,7 @@ class Graph:
         self.writers: list[tuple[str, str]] = []
         self.log = Log()
         self.topic_name = TOPIC
+        self.reads = 0  # graph reads (the costly call)
 
     def get_logger(self) -> Log:
         return self.log
@@ -39,6 +40,7 @@ class Graph:
 
     def get_publishers_info_by_topic(self, topic: str) -> list[SimpleNamespace]:
         assert topic == TOPIC
+        self.reads += 1
         return [SimpleNamespace(node_namespace=ns, node_name=n) for ns, n in self.writers]
 
     def get_publisher_count(self) -> int:
@@ -88,3 +90,32 @@ def test_an_intruder_beside_an_unnamed_writer_is_still_an_error():
     [(level, text)] = graph.log.lines
     assert level == "error"
     assert "published by /intruder," in text
+
+
+def test_the_timers_watch_reads_the_graph_only_when_it_may_have_changed():
+    """A graph read costs the node's thread about 0.3 ms; the drive's watch runs at 20 Hz."""
+    graph = Graph()
+    g = guard(graph)
+    graph.writers = [PLAYER]
+    assert g.watch(0.0) == [] and graph.reads == 1  # the first watch reads
+    for now in (0.05, 0.1, 0.5, 0.95):
+        assert g.watch(now) == []
+    assert graph.reads == 1  # nothing changed: no read
+    graph.writers = [PLAYER, ("/crane", "intruder")]  # DDS counts a new writer
+    assert g.watch(0.96) == ["/crane/intruder"] and graph.reads == 2
+    assert g.watch(1.0) == ["/crane/intruder"] and graph.reads == 2
+    assert g.watch(1.96) == ["/crane/intruder"] and graph.reads == 3  # every_s (1 s) passed
+
+
+def test_the_watch_keeps_reading_while_a_writer_is_not_named_yet():
+    graph = Graph()
+    g = guard(graph)
+    graph.writers = [NOT_YET_NAMED]
+    g.watch(0.0)
+    g.watch(0.05)
+    assert graph.reads == 2  # the same count, but the graph has a name to give
+    graph.writers = [PLAYER]  # named now (the count is the same): the trusted player
+    assert g.watch(0.1) == [] and graph.reads == 3
+    assert g.accepts()
+    g.watch(0.15)
+    assert graph.reads == 3

@@ -114,9 +114,10 @@ class DriveNode(Node):
             self.bridge.update_params(params)
 
     def _on_watch(self) -> None:
+        now = wall_now()
         for guard in self._writer_guards.values():
-            guard.refresh()
-        self._answer(self._barrier.expire(wall_now()))
+            guard.watch(now)
+        self._answer(self._barrier.expire(now))
 
     def _repeated(self, msg: Any) -> bool:
         """In lockstep, an input of a step already answered: a re-sent step (AnswerCache)."""

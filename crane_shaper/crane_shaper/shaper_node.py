@@ -158,9 +158,10 @@ class ShaperNode(Node):
         self._answer(self._barrier.offer("state", stamp, msg, wall_now()))
 
     def _on_watch(self) -> None:
-        self._joystick_guard.refresh()
-        self._joy_guard.refresh()
-        self._answer(self._barrier.expire(wall_now()))
+        now = wall_now()
+        self._joystick_guard.watch(now)
+        self._joy_guard.watch(now)
+        self._answer(self._barrier.expire(now))
 
     def _answer(self, steps) -> None:
         for step in steps:
