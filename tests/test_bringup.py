@@ -170,6 +170,10 @@ def test_a_real_time_run_reports_its_late_steps_and_real_time_factor(tmp_path):
     assert 300 <= timing["steps"] <= 301  # 0..3 s at 100 Hz (t = 0 may precede the start)
     assert isinstance(timing["late_steps"], int)  # the plant's count, read after the pause
     assert 0.8 < timing["real_time_factor"] < 1.02  # the wall clock, not lockstep's speed
+    # the plant's own loop delay: a drive's answer takes some time, and far less than a
+    # 10-ms period unless the machine stalls
+    assert 0.0 < timing["loop_delay_p99_ms"] < 100.0
+    assert f"loop delay p99 {timing['loop_delay_p99_ms']:.2f} ms" in run.stdout
     troubled = timing["late_steps"] or timing["missed_steps"] or timing["real_time_factor"] < 0.98
     assert ("WARNING" in run.stdout) == bool(troubled), run.stdout
 
@@ -372,7 +376,8 @@ def test_ctrl_c_to_the_whole_group_stops_every_node_cleanly(tmp_path, mode):
     ("Fatal Python error: Aborted") and the recorder could die inside bag.close().
 
     The real-time run asks for SCHED_FIFO for its stages (``--rt-priority``): they have it
-    where this machine grants it (as root, say), the recorder never; where it is refused,
+    where this machine grants it (as root, say), the plant and the drive one priority
+    above the shaper and the trajectory node, the recorder never; where it is refused,
     bringup says so and the run goes on."""
     from crane_bringup.supervisor import runs_fifo
 
@@ -381,6 +386,7 @@ def test_ctrl_c_to_the_whole_group_stops_every_node_cleanly(tmp_path, mode):
         tmp_path, *mode, "--record", str(bag), "--keep-logs", str(logs), scenario="koper-demo"
     )
     fifo = {name: runs_fifo(pid) for name, pid in pids.items()}
+    priorities = {name: os.sched_getparam(pid).sched_priority for name, pid in pids.items()}
     # each node's environment, checked once the group has stopped (a failed check must not
     # leave the graph running)
     environs = {
@@ -416,6 +422,10 @@ def test_ctrl_c_to_the_whole_group_stops_every_node_cleanly(tmp_path, mode):
     granted = asked and _fifo_granted()
     if granted:
         assert {n for n, on in fifo.items() if on} == stages, fifo
+        # the loop's own path above the reference stages (crane_bringup.graph.fifo_priority)
+        assert {n: priorities[n] for n in stages} == {
+            "plant": 10, "drive": 10, "shaper": 9, "trajectory": 9
+        }, priorities  # fmt: skip
     else:
         assert not any(fifo.values()), fifo
     assert ("refused SCHED_FIFO" in err) == (asked and not granted)

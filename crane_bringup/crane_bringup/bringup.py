@@ -143,9 +143,12 @@ def _arrays(log) -> RunArrays:
 def _timing(log, counters: dict[str, str] | None, lockstep: bool, stepping_s: float):
     answered = [round(t * 1e9) in log.trolley_force for t in log.t]
     late = None
+    delay_p99_ms = None
     if counters is not None:
         late = int(counters["lockstep_timeouts" if lockstep else "late_steps"])
-    return step_timing(np.array(log.t), np.array(answered), late, stepping_s)
+        if counters.get("loop_delay_p99_ms"):  # empty before the first answered step
+            delay_p99_ms = float(counters["loop_delay_p99_ms"])
+    return step_timing(np.array(log.t), np.array(answered), late, stepping_s, delay_p99_ms)
 
 
 def goals_by_time(scenario: Scenario) -> dict[float, dict[str, float]]:
@@ -227,7 +230,12 @@ def run_graph(
             ]
         else:
             stages = [
-                sup.start(node.name, [str(bin_dir / node.executable), *ros_args], env, rt_priority)
+                sup.start(
+                    node.name,
+                    [str(bin_dir / node.executable), *ros_args],
+                    env,
+                    graph.fifo_priority(node.name, rt_priority),
+                )
                 for node in nodes
             ]
         refused = [c.name for c in stages if rt_priority and not runs_fifo(c.process.pid)]

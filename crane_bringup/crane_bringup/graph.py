@@ -45,6 +45,27 @@ CONTROL_WRITERS = {
 CONTROL_TOPICS = tuple(t for t in CONTROL_WRITERS if not t.startswith("/"))
 
 
+#: The stages on the loop's own path: the plant's tick and the drive's answer to each state.
+#: Under ``--rt-priority N`` they run SCHED_FIFO at N, the shaper and the trajectory node
+#: one below: the real-time drive answers a state with the references it has, so theirs
+#: are for the next step, and a drive or a tick that comes while both cores run them goes
+#: first. 500 Hz, five runs each way in turn (bench/_realtime.py, 2026-12-18): the
+#: plant's loop delay p99 0.99 to 1.57 ms (median of the runs 1.04) and 0.04 % to 0.55 %
+#: late, against 1.23 to 1.64 ms (1.51) and 0.05 % to 0.68 % with all four at N.
+CRITICAL_PATH = frozenset({"plant", "drive"})
+
+
+def fifo_priority(node: str, rt_priority: int) -> int:
+    """The SCHED_FIFO priority of stage ``node`` under ``--rt-priority rt_priority``.
+
+    0 (the normal priority) stays 0; the reference stages get one below the critical path
+    (:data:`CRITICAL_PATH`), but never below 1, the lowest SCHED_FIFO priority.
+    """
+    if rt_priority <= 0 or node in CRITICAL_PATH:
+        return rt_priority
+    return max(1, rt_priority - 1)
+
+
 def graph_nodes() -> tuple[NodeProcess, ...]:
     from crane_drive.config import NODE_SPECS as DRIVE
     from crane_shaper.config import NODE_SPECS as SHAPER

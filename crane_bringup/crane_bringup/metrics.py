@@ -227,6 +227,8 @@ class StepTiming:
     plant applied the previous force for one more period); lockstep, steps that timed out
     waiting for it. ``missed_steps``: state steps that no drive force answered at all.
     ``real_time_factor``: simulated seconds per wall second while stepping.
+    ``loop_delay_p99_ms``: the plant's own loop delay (state k published -> drive force k
+    received, its /diagnostics ``loop_delay_p99_ms``), None when it was not reported.
     """
 
     steps: int
@@ -234,6 +236,7 @@ class StepTiming:
     missed_steps: int
     simulated_s: float
     stepping_wall_s: float
+    loop_delay_p99_ms: float | None = None
 
     @property
     def real_time_factor(self) -> float:
@@ -247,11 +250,16 @@ class StepTiming:
             "simulated_s": self.simulated_s,
             "stepping_wall_s": self.stepping_wall_s,
             "real_time_factor": self.real_time_factor,
+            "loop_delay_p99_ms": self.loop_delay_p99_ms,
         }
 
 
 def step_timing(
-    t: np.ndarray, answered: np.ndarray, late_steps: int | None, stepping_wall_s: float
+    t: np.ndarray,
+    answered: np.ndarray,
+    late_steps: int | None,
+    stepping_wall_s: float,
+    loop_delay_p99_ms: float | None = None,
 ) -> StepTiming:
     """:class:`StepTiming` of a run: ``t`` the state steps' times [s], ``answered`` whether a
     drive force with that stamp arrived. The last step is excluded from the missed count: a
@@ -265,6 +273,7 @@ def step_timing(
         missed_steps=missed,
         simulated_s=float(t[-1] - t[0]) if len(t) > 1 else 0.0,
         stepping_wall_s=stepping_wall_s,
+        loop_delay_p99_ms=loop_delay_p99_ms,
     )
 
 
@@ -321,6 +330,8 @@ def format_timing(timing: StepTiming, real_time: bool) -> str:
         f"  timing: {timing.steps} steps, {late} {late_what}, {timing.missed_steps} "
         f"unanswered; {timing.real_time_factor:.2f}x real time"
     )
+    if timing.loop_delay_p99_ms is not None:
+        line += f"; loop delay p99 {timing.loop_delay_p99_ms:.2f} ms"
     problems = []
     if timing.late_steps:
         problems.append(f"{timing.late_steps} steps {late_what}")

@@ -122,6 +122,20 @@ def test_a_bad_rt_priority_is_refused_with_the_reason(args, message, capsys):
     assert message in capsys.readouterr().err
 
 
+@pytest.mark.parametrize(
+    ("rt_priority", "expected"),
+    [
+        (10, {"plant": 10, "drive": 10, "shaper": 9, "trajectory": 9}),
+        (1, {"plant": 1, "drive": 1, "shaper": 1, "trajectory": 1}),  # 1 is FIFO's lowest
+        (99, {"plant": 99, "drive": 99, "shaper": 98, "trajectory": 98}),
+        (0, {"plant": 0, "drive": 0, "shaper": 0, "trajectory": 0}),  # the normal priority
+    ],
+)
+def test_the_loops_own_path_runs_one_priority_above_the_reference_stages(rt_priority, expected):
+    names = [n.name for n in graph.graph_nodes()]
+    assert {n: graph.fifo_priority(n, rt_priority) for n in names} == expected
+
+
 def test_an_rt_priority_is_taken_for_real_time_and_interactive_runs():
     assert bringup.parse_args(["paper-000", "--real-time", "--rt-priority", "99"]).rt_priority == 99
     assert bringup.parse_args(["paper-000", "--interactive", "--rt-priority", "1"]).rt_priority == 1

@@ -151,6 +151,17 @@ def test_the_timing_line_warns_exactly_when_the_clock_was_not_kept(
         assert "WARNING" in text and warns in text
 
 
+def test_the_timing_line_gives_the_plants_loop_delay_when_it_reported_one():
+    timing = metrics.StepTiming(1001, 0, 0, 10.0, 10.0, loop_delay_p99_ms=1.4249)
+    text = metrics.format_timing(timing, real_time=True)
+    assert text == (
+        "  timing: 1001 steps, 0 late, 0 unanswered; 1.00x real time; loop delay p99 1.42 ms"
+    )
+    assert timing.as_dict()["loop_delay_p99_ms"] == pytest.approx(1.4249)
+    silent = metrics.StepTiming(1001, 0, 0, 10.0, 10.0)
+    assert "loop delay" not in metrics.format_timing(silent, real_time=True)
+
+
 def test_residual_sway_is_the_max_over_the_last_two_seconds_of_either_plane():
     """A swing 1.5 s before the end is residual (the window is RESIDUAL_WINDOW_S = 2 s, not
     the last few samples), and a gantry-plane swing counts as much as a trolley-plane one."""
