@@ -13,8 +13,11 @@ the operator:
   state step (the loop samples the joystick once per period, up to 1/rate_hz), the shaping
   filter's one period (its output is the value at the start of the period) and the
   shaper -> drive chain.
-* state -> force latency: from receiving ``trolley_state`` k to receiving ``drive_force``
-  k (same stamp), both in the probe: the loop's computation delay per step.
+* state -> force latency (the loop delay), two ways: as the plant times it, from publishing
+  ``trolley_state`` k to receiving the ``drive_force`` stamped k (its /diagnostics
+  ``loop_delay_*_ms``, over every step since it started, warm-up included); and from
+  receiving both in the probe, which adds the probe's own wake-ups (a process beside
+  the graph, as a recorder is).
 * plant period jitter: intervals between the probe's receptions of consecutive states.
 * the control path, from the nodes' own counters once the plant is paused at the end: the
   plant's steps, the shaper's and the drive's answered steps and the forces the plant
@@ -109,13 +112,16 @@ def run(
     executor: str = "events",
     plant: dict[str, Any] | None = None,
     rt_priority: int = 0,
+    composed: bool = False,
 ) -> dict:
     """Run the real-time graph for ``duration_s`` wall seconds after warm-up; the figures.
 
-    ``rt_priority`` (2-99): the four stages run SCHED_FIFO at it, as with crane-bringup's
-    ``--rt-priority``, and the probe one below it for the run: it times state -> force, and
-    at the normal priority its own wake-up behind every other process was in the figure
-    (p99 1.27 to 2.05 ms); at the stages' own priority it delayed them (1.44 % late once).
+    ``rt_priority`` (1-99): the stages run SCHED_FIFO as crane-bringup's ``--rt-priority``
+    starts them (``crane_bringup.graph.fifo_priority``). The probe stays at the normal
+    priority, as an operator's tools do: the loop delay checked is the plant's own, and a
+    probe at or near the stages' priority delayed them (1.44 % late once at theirs).
+    ``composed``: the four stages in one process on one executor (crane-composed, as
+    ``crane-bringup --composed`` starts them) instead of four.
     """
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
@@ -127,6 +133,7 @@ def run(
     from rclpy.signals import SignalHandlerOptions
 
     from crane_bringup import graph, paths
+    from crane_bringup.bringup import COMPOSED
     from crane_bringup.supervisor import Supervisor, runs_fifo
     from crane_common.ros import CONTROL_QOS
     from crane_common.stamps import stamp_ns
@@ -144,14 +151,6 @@ def run(
     sup = Supervisor(work / "logs")
     bin_dir = Path(sys.executable).parent
     nodes = graph.graph_nodes()
-    # the probe's threads (DDS's too, made with the context below) inherit this thread's
-    # policy; it is put back after the run
-    scheduling = os.sched_getscheduler(0), os.sched_getparam(0)
-    if rt_priority > 1:
-        try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(rt_priority - 1))
-        except OSError:
-            pass  # refused: the stages are refused too, and the figures say so
     context = Context()
     rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
     probe = Probe()
@@ -204,9 +203,14 @@ def run(
 
     rss: dict[str, dict[str, float | None]] = {}
     try:
-        for n in nodes:
-            argv = [str(bin_dir / n.executable), *ros_args]
-            sup.start(n.name, argv, dict(os.environ), fifo_priority=rt_priority)
+        if composed:
+            argv = [str(bin_dir / "crane-composed"), *ros_args]
+            sup.start(COMPOSED, argv, dict(os.environ), fifo_priority=rt_priority)
+        else:
+            for n in nodes:
+                argv = [str(bin_dir / n.executable), *ros_args]
+                priority = graph.fifo_priority(n.name, rt_priority)
+                sup.start(n.name, argv, dict(os.environ), fifo_priority=priority)
         deadline = time.monotonic() + 60.0
         while not (
             node.count_publishers("/crane/drive_force") >= 1
@@ -267,14 +271,14 @@ def run(
         rss["end"] = {name: rss_mb(pid) for name, pid in pids.items()}
         rss["end"]["probe"] = rss_mb(os.getpid())
     finally:
-        sup.stop([n.name for n in nodes if n.name in sup.children])
+        sup.stop([n for n in (*(n.name for n in nodes), COMPOSED) if n in sup.children])
         node.destroy_node()
         ex.shutdown()
         context.try_shutdown()
-        os.sched_setscheduler(0, *scheduling)
     figures = _figures(probe, rate_hz, duration_s, rss)
     figures["rt_priority"] = rt_priority
     figures["sched_fifo"] = fifo  # per process, whether it ran SCHED_FIFO
+    figures["composed"] = composed
     return figures
 
 
@@ -296,6 +300,10 @@ def _figures(probe: Probe, rate_hz: float, duration_s: float, rss: dict) -> dict
     def count(node: str, key: str) -> int | None:
         value = counters[node].get(key)
         return None if value is None else int(value)
+
+    def ms(key: str) -> float | None:
+        value = counters["plant"].get(key)
+        return float(value) if value else None
 
     return {
         "rate_hz": rate_hz,
@@ -320,6 +328,12 @@ def _figures(probe: Probe, rate_hz: float, duration_s: float, rss: dict) -> dict
             "median": percentile_ms(joy, 50),
             "p99": percentile_ms(joy, 99),
             "max": percentile_ms(joy, 100),
+        },
+        "plant_loop_delay_ms": {
+            "n": count("plant", "loop_delay_steps"),
+            "median": ms("loop_delay_median_ms"),
+            "p99": ms("loop_delay_p99_ms"),
+            "max": ms("loop_delay_max_ms"),
         },
         "state_to_force_ms": {
             "n": len(chain),
@@ -351,9 +365,12 @@ def print_figures(title: str, f: dict[str, Any]) -> None:
         f"{j['max']:.2f} ms over {j['n']} toggles ({j['unanswered_toggles']} unanswered); "
         "target p99 < 2 ms"
     )
+    d = {k: float("nan") if v is None else v for k, v in f["plant_loop_delay_ms"].items()}
     print(
-        f"  state -> force (loop delay): median {c['median']:.2f} ms, p99 {c['p99']:.2f} ms, "
-        f"max {c['max']:.2f} ms over {c['n']} steps"
+        f"  state -> force (loop delay) as the plant times it: median {d['median']:.2f} ms, "
+        f"p99 {d['p99']:.2f} ms, max {d['max']:.2f} ms over {d['n']} steps; as the probe "
+        f"sees it: median {c['median']:.2f} ms, p99 {c['p99']:.2f} ms, max {c['max']:.2f} ms "
+        f"over {c['n']} steps"
     )
     print(
         f"  plant period: mean {p['mean']:.3f} ms (nominal {p['nominal']:.3f}), std "

@@ -6,7 +6,8 @@ priority and with the stages under SCHED_FIFO (crane-bringup's ``--rt-priority``
 side in one run, and at 200 Hz and 100 Hz (the scenarios' control rate) at the normal
 priority; the EventsExecutor throughout. Targets: joystick -> force p99 under 2 ms
 (issue 8); per run, issue 18's late steps under 1 %, every step answered and state ->
-force p99 under 2 ms, and the highest rate that passes all three, for each priority.
+force p99 under 2 ms (the loop delay as the plant times it, /diagnostics'
+``loop_delay_p99_ms``), and the highest rate that passes all three, for each priority.
 
 Prints the figures and writes bench/results/bench_realtime.json.
 Run: ``.venv/bin/python bench/bench_realtime.py [SECONDS]``.
@@ -28,21 +29,24 @@ STATE_TO_FORCE_P99_MAX_MS = 2.0
 
 def verdicts(f: dict) -> dict[str, bool]:
     """Issue 18's three checks of one run, printed with their figures."""
-    cp, chain = f["control_path"], f["state_to_force_ms"]
+    # the loop delay as the plant times it (state k published -> force k in): the probe's
+    # own figure adds the probe's wake-ups, a process beside the graph
+    cp, chain = f["control_path"], f["plant_loop_delay_ms"]
+    p99 = float("nan") if chain["p99"] is None else chain["p99"]  # none: no step answered
     steps = cp["plant_steps"]
     late = cp["late_steps"] / steps if steps else 1.0
     answered = min(cp["shaper_steps"], cp["trajectory_steps"], cp["drive_steps"])
     checks = {
         "late": late < LATE_MAX,
         "answered": steps > 0 and answered >= steps and cp["plant_forces_received"] >= steps,
-        "p99": chain["p99"] < STATE_TO_FORCE_P99_MAX_MS,
+        "p99": p99 < STATE_TO_FORCE_P99_MAX_MS,
     }
     word = {True: "PASS", False: "FAIL"}
     print(
         f"  issue 18: late steps {100 * late:.2f} % (target < {100 * LATE_MAX:g} %) "
         f"{word[checks['late']]}; every step answered ({answered} of {steps}) "
-        f"{word[checks['answered']]}; state -> force p99 {chain['p99']:.2f} ms (target < "
-        f"{STATE_TO_FORCE_P99_MAX_MS:g} ms) {word[checks['p99']]}"
+        f"{word[checks['answered']]}; state -> force p99 (the plant's) {p99:.2f} ms (target "
+        f"< {STATE_TO_FORCE_P99_MAX_MS:g} ms) {word[checks['p99']]}"
     )
     return checks
 
