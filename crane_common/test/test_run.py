@@ -17,7 +17,7 @@ import rclpy.node
 from crane_common import ros
 
 def report(executor, stop):
-    print("frozen", gc.get_freeze_count(), "young", gc.get_count()[0], flush=True)
+    print("frozen", gc.get_freeze_count(), "counts", *gc.get_count(), flush=True)
 
 ros.spin_until_stopped = report
 ros.run(lambda: rclpy.node.Node("freeze_probe"))
@@ -31,4 +31,6 @@ def test_a_node_spins_with_its_start_up_frozen_out_of_the_collector():
     assert run.returncode == 0, run.stderr
     words = run.stdout.split()
     assert words[0] == "frozen" and int(words[1]) > 10_000, run.stdout  # rclpy alone is more
-    assert words[2] == "young" and int(words[3]) < 100, run.stdout  # collected just before
+    # collected just before: no young collection since (1 in 100 at a random moment)
+    assert words[2] == "counts" and [int(w) for w in words[4:6]] == [0, 0], run.stdout
+    assert int(words[3]) < 200, run.stdout

@@ -213,8 +213,9 @@ class PlantNode(Node):
             self._clock_pub.publish(clock)
         state, sway = output_messages(out, clock.clock, self._frame)
         self._sway_pub.publish(sway)  # first: a real-time drive answers on the state
-        self._state_pub.publish(state)
+        # from the start of the state's publish: a reader may have it before publish returns
         self._awaiting = (step.stamp_ns, wall_now())
+        self._state_pub.publish(state)
         true_sway = true_sway_message(step.true_sway, clock.clock, self._frame)
         self._true_pub.publish(true_sway)
         self._step_messages = (sway, state, true_sway)
