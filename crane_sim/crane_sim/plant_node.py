@@ -29,10 +29,11 @@ A NaN, infinite or out-of-range force is never applied: the last valid one is he
 rejection counted and reported on /diagnostics.
 
 The loop delay, from publishing ``trolley_state`` k to receiving the ``drive_force`` that
-answers it (the first one stamped k), is counted for every step and reported on
-/diagnostics as ``loop_delay_median_ms``, ``loop_delay_p99_ms`` and ``loop_delay_max_ms``
-since the plant started (:class:`crane_common.latency.DelayHistogram`): what the crane's
-own loop sees, which a tool subscribing both topics cannot time without its own wake-ups.
+answers it (the first one stamped k, late or not), is counted for every answered step
+and reported on /diagnostics as ``loop_delay_median_ms``, ``loop_delay_p99_ms`` and
+``loop_delay_max_ms`` since the plant started (:class:`crane_common.latency.DelayHistogram`):
+what the crane's own loop sees, which a tool subscribing both topics cannot time without
+its own wake-ups.
 
 All of that is :class:`crane_sim.stage.PlantStage` (which the offline runner steps too); the
 node holds the parameters, the topics and timers, the messages and markers, the logs and
@@ -69,6 +70,9 @@ from crane_sim.model import CranePlant, PlantOutput
 from crane_sim.stage import FREE_RUN_FACTOR as FREE_RUN_FACTOR  # re-exported
 from crane_sim.stage import Force, PlantConfig, PlantStage, PlantStep
 
+#: Steps whose send time is kept for a force to come (the loop delay): 0.25 s at 500 Hz
+UNANSWERED_KEPT = 128
+
 
 class PlantNode(Node):
     def __init__(self, **kwargs: Any) -> None:
@@ -86,7 +90,9 @@ class PlantNode(Node):
         self.create_subscription(DriveForce, "drive_force", self._on_force, CONTROL_QOS)
         self._step_messages: tuple = ()  # (sway, state, true sway) of the last step, to re-send
         self.loop_delay = DelayHistogram()  # trolley_state k published -> drive_force k in
-        self._awaiting: tuple[int, float] | None = None  # (stamp [ns], wall time sent [s])
+        # stamp [ns] -> wall time [s] its state was sent, for the steps not answered yet: a
+        # force that comes after the next state (a late step) is timed too
+        self._unanswered: dict[int, float] = {}
         period = 1.0 / values["publish_rate"]
         self._rt_timer = wall_timer(self, period / values["real_time_factor"], self._on_rt_tick)
         self._lockstep_timer = wall_timer(self, WATCH_PERIOD_S, self._on_lockstep_watch)
@@ -156,9 +162,9 @@ class PlantNode(Node):
     def _on_force(self, msg: DriveForce) -> None:
         now = wall_now()
         force = Force(msg.trolley, msg.gantry, msg.hoist_rate, stamp_ns(msg.header.stamp))
-        if self._awaiting is not None and force.stamp_ns == self._awaiting[0]:
-            self.loop_delay.add(now - self._awaiting[1])
-            self._awaiting = None  # a repeated answer (to a re-send) is not a new delay
+        sent = self._unanswered.pop(force.stamp_ns, None)
+        if sent is not None:  # a repeated answer (to a re-send) is not a new delay
+            self.loop_delay.add(now - sent)
         answer = self.stage.on_force(force, now)
         if answer.rejection:
             self.get_logger().warn(
@@ -214,7 +220,9 @@ class PlantNode(Node):
         state, sway = output_messages(out, clock.clock, self._frame)
         self._sway_pub.publish(sway)  # first: a real-time drive answers on the state
         # from the start of the state's publish: a reader may have it before publish returns
-        self._awaiting = (step.stamp_ns, wall_now())
+        self._unanswered[step.stamp_ns] = wall_now()
+        if len(self._unanswered) > UNANSWERED_KEPT:
+            del self._unanswered[next(iter(self._unanswered))]  # the oldest: never answered
         self._state_pub.publish(state)
         true_sway = true_sway_message(step.true_sway, clock.clock, self._frame)
         self._true_pub.publish(true_sway)

@@ -45,9 +45,11 @@ class Driver(Node):
         force_of_step=None,
         drop: dict[int, int] | None = None,
         compute_s: float = 0.0,
+        lag_steps: int = 0,
     ) -> None:
         super().__init__("driver", namespace="crane", context=context)
         self._compute_s = compute_s  # how long it takes to answer, as a drive's step does
+        self._lag = lag_steps  # answers state k only once state k + lag has come
         self.states: list[TrolleyState] = []
         self.arrivals: dict[int, int] = {}  # per step index, how many times its state came
         self._drop = dict(drop or {})
@@ -73,11 +75,14 @@ class Driver(Node):
                 self.pub.publish(self._last_force)  # a re-sent step: the same answer
             return
         self.states.append(msg)
-        value = self.force_of_step(len(self.states) - 1)
+        if len(self.states) <= self._lag:
+            return
+        answered = self.states[-1 - self._lag]
+        value = self.force_of_step(len(self.states) - 1 - self._lag)
         if value is None:
             return  # the drive is gone
         force = DriveForce(trolley=value)
-        force.header.stamp = msg.header.stamp
+        force.header.stamp = answered.header.stamp
         if self._compute_s:
             time.sleep(self._compute_s)  # the step's computation, not a wait on a condition
         self.pub.publish(force)
@@ -85,13 +90,20 @@ class Driver(Node):
 
 
 def _run_lockstep(
-    context, spin_until, steps: int, force_of_step=None, drop=None, compute_s=0.0, **params
+    context,
+    spin_until,
+    steps: int,
+    force_of_step=None,
+    drop=None,
+    compute_s=0.0,
+    lag_steps=0,
+    **params,
 ):
     overrides = [Parameter("paused", value=True)] + [
         Parameter(k, value=v) for k, v in params.items()
     ]
     plant = PlantNode(context=context, parameter_overrides=overrides)
-    driver = Driver(context, force_of_step, drop, compute_s)
+    driver = Driver(context, force_of_step, drop, compute_s, lag_steps)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(plant)
     executor.add_node(driver)
@@ -291,6 +303,19 @@ def test_the_plant_times_each_steps_loop_delay_and_reports_it(ros_context, spin_
     assert 4.0 <= median < 9.0
     assert median <= p99 <= float(counters["loop_delay_max_ms"])
     assert counters["loop_delay_steps"] == delay.count
+
+
+def test_a_force_that_comes_after_the_next_state_is_timed_too(ros_context, spin_until):
+    """A late step's delay is the one the loop's p99 is about: a drive one step behind shows
+    a delay of about one 10-ms period on every step, not no delay at all."""
+    _states, _sway, counters = _run_lockstep(
+        ros_context, spin_until, 40, force_of_step=lambda k: 1_000.0, lag_steps=1,
+        clock_mode="real_time",
+    )  # fmt: skip
+    delay = counters["loop_delay"]
+    assert delay.count >= 37  # every step but the last, still awaiting its answer
+    assert 9.0 <= float(counters["loop_delay_median_ms"]) < 30.0
+    assert counters["late_steps"] >= 37
 
 
 def test_a_default_qos_subscriber_gets_the_current_state_not_old_ones(ros_context, spin_until):
