@@ -51,7 +51,8 @@ CONTROL_TOPICS = tuple(t for t in CONTROL_WRITERS if not t.startswith("/"))
 #: are for the next step, and a drive or a tick that comes while both cores run them goes
 #: first. 500 Hz, five runs each way in turn (bench/_realtime.py, 2026-12-18): the
 #: plant's loop delay p99 0.99 to 1.57 ms (median of the runs 1.04) and 0.04 % to 0.55 %
-#: late, against 1.23 to 1.64 ms (1.51) and 0.05 % to 0.68 % with all four at N.
+#: late, against 1.23 to 1.64 ms (1.51) and 0.05 % to 0.68 % with all four at N (timed
+#: before the plant counted forces that came after the next state, at most 0.68 % here).
 CRITICAL_PATH = frozenset({"plant", "drive"})
 
 
