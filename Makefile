@@ -76,7 +76,7 @@ bench: setup
 
 # Ten minutes of the real-time graph at 500 Hz: lost messages, memory, latency (bench/soak.py).
 soak: setup
-	$(PY) bench/soak.py
+	$(PY) bench/soak.py $(SOAK_ARGS)
 
 lint: setup
 	$(VENV)/bin/ruff check .

@@ -9,16 +9,23 @@ end. Late steps (a force not in by the plant's next tick) are
 reported, not failed: they are the machine's load, not a loss. Prints the figures, PASS
 or FAIL per check, writes bench/results/soak.json and exits 1 on a failed check.
 
-Run: ``.venv/bin/python bench/soak.py [SECONDS]`` (default 600).
+With ``--rt-priority N`` the stages run SCHED_FIFO as ``crane-bringup --rt-priority N``
+starts them (``make soak SOAK_ARGS="--rt-priority 10"``). Issue 18's three checks (late
+steps, answers, the plant's loop delay p99) are printed too, as bench_realtime prints them.
+
+Run: ``.venv/bin/python bench/soak.py [SECONDS] [--rt-priority N]`` (default 600 s, the
+normal priority).
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 from pathlib import Path
 
 import _realtime
+import bench_realtime
 
 RSS_GROWTH = 0.05
 RSS_SLACK_MB = 5.0
@@ -49,9 +56,13 @@ def checks(f: dict) -> dict[str, bool]:
 
 
 def main() -> int:
-    duration = float(sys.argv[1]) if len(sys.argv) > 1 else 600.0
-    figures = _realtime.run(duration, 500.0)
+    parser = argparse.ArgumentParser(description="The real-time graph at 500 Hz for a while.")
+    parser.add_argument("seconds", nargs="?", type=float, default=600.0)
+    parser.add_argument("--rt-priority", type=int, default=0, choices=range(0, 100), metavar="N")
+    args = parser.parse_args()
+    figures = _realtime.run(args.seconds, 500.0, rt_priority=args.rt_priority)
     _realtime.print_figures("soak", figures)
+    figures["issue_18"] = bench_realtime.verdicts(figures)
     result = checks(figures)
     for name, ok in result.items():
         print(f"  {'PASS' if ok else 'FAIL'}: {name}")
