@@ -27,7 +27,6 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from crane_common.ros import (
-    freeze_start_up,
     make_executor,
     profiled,
     spin_until_stopped,
@@ -56,7 +55,6 @@ def main(args: list[str] | None = None) -> int:
         executor = make_executor(nodes[0].get_parameter("executor").value)
         for node in nodes:
             executor.add_node(node)
-        freeze_start_up()
         with profiled("composed"):
             spin_until_stopped(executor, stop)
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -33,7 +33,6 @@ from crane_common.ros import (
     CONTROL_QOS,
     OK,
     Diagnostics,
-    freeze_start_up,
     make_executor,
     profiled,
     signals_deferred,
@@ -207,7 +206,6 @@ def main(argv: list[str] | None = None) -> int:
         # (paper-001 recorded: 1.16-1.38x real time against 1.53-1.57x, side by side).
         executor = make_executor("events")
         executor.add_node(node)
-        freeze_start_up()  # as every node does (crane_common.ros.run)
         with profiled("recorder"):
             spin_until_stopped(executor, stop)
         _drain(executor, node)

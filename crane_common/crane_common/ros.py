@@ -442,7 +442,11 @@ def spin_until_stopped(executor: Executor, stop: threading.Event) -> None:
     Steps rather than ``spin()``: the flag is seen within 0.1 s, and this rclpy's
     EventsExecutor.spin() ignored shutdown and SIGTERM at 100 % CPU with a 2 ms timer
     (spin_once serves 50 ms, 1 s and 2 ms timers on time, measured over 5 s).
+
+    Every crane process spins here once its nodes are made, so this is where start-up's
+    objects are frozen out of the garbage collector (:func:`freeze_start_up`).
     """
+    freeze_start_up()
     while rclpy.ok(context=executor.context) and not stop.is_set():
         executor.spin_once(timeout_sec=0.1)
 
@@ -489,13 +493,13 @@ def profiled(name: str) -> Iterator[None]:
 def freeze_start_up() -> None:
     """Keep what start-up made out of every later garbage collection (``gc.freeze``).
 
-    Call once the node (its entities, tables and caches) is made, before it spins. The
-    modules, classes and tables a node loads at start-up live as long as the process, yet
-    CPython's full (oldest-generation) collection walked them all whenever it ran: 36,000
-    to 61,000 objects, 15 to 31 ms of the node's thread (timed with gc.callbacks in 500-Hz
-    real-time runs; the plant had one 11 s into a run), 8 to 15 periods of a 500-Hz loop
-    in which that stage answers nothing. Start-up's own garbage is collected first, so
-    nothing dead is kept.
+    Called by :func:`spin_until_stopped`, once the nodes (their entities, tables and
+    caches) are made and before they spin. The modules, classes and tables a node loads
+    at start-up live as long as the process, yet CPython's full (oldest-generation)
+    collection walked them all whenever it ran: 36,000 to 61,000 objects, 15 to 31 ms of
+    the node's thread (timed with gc.callbacks in 500-Hz real-time runs; the plant had one
+    11 s into a run), 8 to 15 periods of a 500-Hz loop in which that stage answers
+    nothing. Start-up's own garbage is collected first, so nothing dead is kept.
     """
     gc.collect()
     gc.freeze()
@@ -522,7 +526,6 @@ def run(
         )
         executor = make_executor(kind)
         executor.add_node(node)
-        freeze_start_up()
         with profiled(node.get_name()):
             spin_until_stopped(executor, stop)
     except (KeyboardInterrupt, ExternalShutdownException):

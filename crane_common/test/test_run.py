@@ -9,17 +9,24 @@ import pytest
 
 pytestmark = pytest.mark.integration
 
-# A node's main() as the stages have it, with the spin replaced by a report of the garbage
-# collector's state at the moment the spin would start.
+# A node's main() as the stages have it, with an executor whose first spin reports the
+# garbage collector's state and then ends the process as Ctrl-C would.
 _MAIN = """
 import gc
 import rclpy.node
 from crane_common import ros
 
-def report(executor, stop):
-    print("frozen", gc.get_freeze_count(), "counts", *gc.get_count(), flush=True)
+class ReportingExecutor:
+    context = None  # rclpy.ok() on the default context
 
-ros.spin_until_stopped = report
+    def add_node(self, node):
+        pass
+
+    def spin_once(self, timeout_sec=None):
+        print("frozen", gc.get_freeze_count(), "counts", *gc.get_count(), flush=True)
+        raise KeyboardInterrupt
+
+ros.make_executor = lambda kind: ReportingExecutor()
 ros.run(lambda: rclpy.node.Node("freeze_probe"))
 """
 
